@@ -1,0 +1,28 @@
+# Two entry points: `make test` and `make report`. Both build .venv from a clean clone first.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: test report bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	MUJOCO_GL=egl $(PY) -m pytest -q
+
+report: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/testbed report
+
+bench: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/testbed bench
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check reduced_model mujoco_models validation tests
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,1 @@
+"""One module per ``testbed`` subcommand; each exposes ``register(subparsers)``."""
