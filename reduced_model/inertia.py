@@ -198,7 +198,10 @@ def equivalent_ellipsoid(mass: float, principal_moments) -> np.ndarray:
     """
     if mass <= 0:
         raise ValueError(f"mass must be positive, got {mass}")
-    Jx, Jy, Jz = np.asarray(principal_moments, dtype=float)
+    moments = np.asarray(principal_moments, dtype=float)
+    if moments.shape != (3,):
+        raise ValueError(f"expected 3 principal moments, got shape {moments.shape}")
+    Jx, Jy, Jz = moments
     sq = 5.0 / (2.0 * mass) * np.array([Jy + Jz - Jx, Jz + Jx - Jy, Jx + Jy - Jz])
     if np.any(sq <= 0):
         raise ValueError(

@@ -1,4 +1,5 @@
-"""Real humanoids and bipeds from example-robot-data 6.x, loaded with pinocchio as free-floating models.
+"""Real humanoids and bipeds from example-robot-data 6.x, loaded with pinocchio as free-floating
+models.
 
 example-robot-data 6 ships data only (no Python loader): the robots live under
 ``site-packages/cmeel.prefix/share/example-robot-data/robots``. This module is the only part of
@@ -21,7 +22,7 @@ import functools
 import importlib.metadata
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
@@ -87,7 +88,8 @@ ROBOTS: dict[str, RobotSpec] = {
         RobotSpec("g1", "g1_description/urdf/g1_29dof_rev_1_0.urdf", None,
                   "left_ankle_roll_link", "right_ankle_roll_link", "Unitree G1, 29 joints",
                   ("left_knee_joint", "right_knee_joint")),
-        RobotSpec("icub", "icub_description/robots/icub_reduced.urdf", "icub_description/srdf/icub.srdf",
+        RobotSpec("icub", "icub_description/robots/icub_reduced.urdf",
+                  "icub_description/srdf/icub.srdf",
                   "l_sole", "r_sole", "IIT iCub (reduced)", ("l_knee", "r_knee"), (-1.0, -1.0)),
         RobotSpec("romeo", "romeo_description/urdf/romeo.urdf", "romeo_description/srdf/romeo.srdf",
                   "l_sole", "r_sole", "Aldebaran Romeo", ("LKneePitch", "RKneePitch")),
@@ -119,7 +121,9 @@ def robot_spec(name: str) -> RobotSpec:
     try:
         return ROBOTS[name]
     except KeyError:
-        raise ValueError(f"unknown robot {name!r}; valid robots: {', '.join(robot_names())}") from None
+        raise ValueError(
+            f"unknown robot {name!r}; valid robots: {', '.join(robot_names())}"
+        ) from None
 
 
 @functools.cache
@@ -128,11 +132,15 @@ def data_root() -> Path:
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
-        raise RuntimeError("example-robot-data is not installed (pip install 'example-robot-data>=6,<7')") from None
+        raise RuntimeError(
+            "example-robot-data is not installed (pip install 'example-robot-data>=6,<7')"
+        ) from None
     for f in dist.files or ():
         if str(f).endswith("share/example-robot-data/package.xml"):
             return Path(f.locate()).parent
-    raise RuntimeError("could not locate share/example-robot-data in the example-robot-data distribution")
+    raise RuntimeError(
+        "could not locate share/example-robot-data in the example-robot-data distribution"
+    )
 
 
 def urdf_path(name: str) -> Path:
@@ -207,8 +215,8 @@ class Robot:
     named postures (pinocchio configuration vectors, read-only)."""
 
     spec: RobotSpec
-    model: pin.Model
-    postures: Mapping[str, np.ndarray]
+    model: pin.Model = field(repr=False)
+    postures: Mapping[str, np.ndarray] = field(repr=False)
 
     @property
     def name(self) -> str:
@@ -271,7 +279,7 @@ class Robot:
         return tuple(int(i) for i in self.model.subtrees[jid])
 
     def leg_root(self, side: str) -> int:
-        """Id of the first joint of a leg: the child of the free-flyer whose subtree holds the foot."""
+        """Id of a leg's first joint: the child of the free flyer whose subtree holds the foot."""
         foot = {"left": self.spec.left_foot, "right": self.spec.right_foot}.get(side)
         if foot is None:
             raise _valid("leg side", side, ("left", "right"))
@@ -296,7 +304,8 @@ def _bent_knees(model: pin.Model, spec: RobotSpec) -> np.ndarray:
         lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
         if joint.nq != 1 or not lo <= angle <= hi:
             raise ValueError(
-                f"{spec.name}: knee bend {angle} rad of {jname!r} is outside its limits [{lo}, {hi}]"
+                f"{spec.name}: knee bend {angle} rad of {jname!r} is outside its limits "
+                f"[{lo}, {hi}]"
             )
         q[joint.idx_q] = angle
     return q
@@ -371,7 +380,9 @@ def _com_world(robot: Robot, q: np.ndarray, poses, joints) -> np.ndarray:
     return decompose_inertia(I_world).com
 
 
-def frame_pose(robot: Robot | str, q, frame: str, *, joints: Iterable[int] | None = None) -> np.ndarray:
+def frame_pose(
+    robot: Robot | str, q, frame: str, *, joints: Iterable[int] | None = None
+) -> np.ndarray:
     """``H_j0``: pose in the world of the frame named ``frame`` at configuration ``q``.
 
     ``"base"`` is the free-flyer joint frame (the paper's Psi_1), ``"world"`` the inertial frame,
@@ -413,13 +424,16 @@ def _frame_pose(robot: Robot, q, frame: str, poses, joints) -> np.ndarray:
 def locked_inertia_eq2(
     robot: Robot | str, q, frame: str = "base", *, joints: Iterable[int] | None = None
 ) -> np.ndarray:
-    """Eq. (2) of the paper: ``I_tot^j = sum_i Ad(H_j^i)^T I_i^i Ad(H_j^i)``, (angular, linear) order.
+    """Eq. (2) of the paper: ``I_tot^j = sum_i Ad(H_j^i)^T I_i^i Ad(H_j^i)``, in (angular, linear)
+    order.
 
     The sum runs over the bodies attached to ``joints`` (pinocchio joint ids, default: every body,
     i.e. the locked inertia of the whole robot) with ``I_i^i`` = ``model.inertias[i]`` and the joint
     placements ``data.oMi`` from ``pin.forwardKinematics``; ``H_j^i = H_0^i H_j^0`` is the pose of
-    the target frame ``j`` in body i. ``frame`` is ``"base"`` (Psi_1: the top-left block of Eq. 6),
-    ``"com"`` (CoM of the summed bodies, world axes), ``"world"`` or any model frame name.
+    the target frame ``j`` in body i (code name ``H_ji``; the indexing of Eq. 6, where
+    ``Ad(H_1^i)`` maps twists in the reference frame to body i). ``frame`` is ``"base"`` (Psi_1:
+    the top-left block of Eq. 6), ``"com"`` (CoM of the summed bodies, world axes), ``"world"`` or
+    any model frame name.
     Computed without ``crba``; see :func:`crosscheck_locked_inertia`.
     """
     robot = _robot(robot)
@@ -509,6 +523,7 @@ def crosscheck_locked_inertia(robot: Robot | str, q) -> LockedInertiaCheck:
     q = _config(robot, q)
     I_base = locked_inertia_eq2(robot, q, "base")
     I_com = locked_inertia_eq2(robot, q, "com")
+    I_world = locked_inertia_eq2(robot, q, "world")
     Ig, com = ccrba_locked_inertia(robot, q)
     H_b0 = frame_pose(robot, q, "base")
     # Pose of the base frame in the centroidal frame (at the CoM, world axes).
@@ -518,7 +533,7 @@ def crosscheck_locked_inertia(robot: Robot | str, q) -> LockedInertiaCheck:
         crba=relative_difference(I_base, crba_locked_inertia(robot, q)),
         ccrba=relative_difference(I_base, Ig_base),
         ccrba_at_com=relative_difference(I_com, Ig),
-        com=float(np.linalg.norm(decompose_inertia(locked_inertia_eq2(robot, q, "world")).com - com)),
+        com=float(np.linalg.norm(decompose_inertia(I_world).com - com)),
     )
 
 
@@ -529,7 +544,8 @@ def crosscheck_locked_inertia(robot: Robot | str, q) -> LockedInertiaCheck:
 
 def mass_matrix_paper(robot: Robot | str, q) -> np.ndarray:
     """``M(q)`` of Eq. (6) for ``Tbar = (T_b0_b, qdot)`` (Eq. 3): pinocchio's ``crba`` matrix
-    converted with ``M_paper = K^T M_pin K``, ``K`` = :func:`~reduced_model.conventions.pinocchio_velocity_map`.
+    converted with ``M_paper = K^T M_pin K``,
+    ``K`` = :func:`~reduced_model.conventions.pinocchio_velocity_map`.
 
     Its top-left 6x6 block is the locked inertia in the base frame.
     """
@@ -545,9 +561,11 @@ _REFERENCE_FRAMES = {
 }
 
 
-def frame_jacobian_paper(robot: Robot | str, q, frame: str, reference: str = "local") -> np.ndarray:
-    """6 x (6 + n) Jacobian with ``T_f = J Tbar``: the twist of model frame ``frame`` relative to the
-    world, in (angular, linear) order, from the paper's generalized velocity ``Tbar``.
+def frame_jacobian_paper(
+    robot: Robot | str, q, frame: str, reference: str = "local"
+) -> np.ndarray:
+    """6 x (6 + n) Jacobian with ``T_f = J Tbar``: the twist of model frame ``frame`` relative to
+    the world, in (angular, linear) order, from the paper's generalized velocity ``Tbar``.
 
     ``reference`` picks where the twist is expressed, as pinocchio's ``ReferenceFrame``: ``local``
     (the frame itself), ``local_world_aligned`` (at the frame origin, world axes) or ``world``.
