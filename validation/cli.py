@@ -11,6 +11,7 @@ COMMANDS = [
     "robots",
     "inertia",
     "roll",
+    "design",
 ]
 
 

@@ -1,0 +1,460 @@
+"""Section V of the paper: foot-shape design by sweep and optimisation.
+
+One rigid body (a locked "torso + stance leg", Fig. 3) stands on an ellipsoidal foot of length
+``2 r_x = 0.3 m`` and height ``2 r_z = 0.05 m``. Its initial orientation ``gamma`` and the direction
+``beta`` of its initial angular velocity are fixed; the foot width ``2 r_y`` and the initial speed
+``|w_init|`` are the design variables. Rolling is simulated with no rotation about ``w_z``
+(Eq. 35 with two columns) for ``t_step = 1 s`` from ``r_0(0) = 0``; the criterion is the distance
+``d = |r_0(t_step) - r_0,des|`` with ``r_0,des = (0.25, 0, 0)``.
+
+The paper does not publish the inertia, ``gamma`` or ``beta``. :data:`DEFAULT_SETUP` documents the
+set used here (a real humanoid's locked torso + stance leg from example-robot-data) and
+:func:`reproduce_paper_optimum` searches for ``gamma`` and ``beta`` that put the optimum where the
+paper found it (``2 r_y = 0.274 m``, ``|w_init| = 1.22 rad/s``).
+
+All rollouts go through the batched fast path (:mod:`reduced_model.fast`); the optimum is then
+checked with the adaptive reference integrator (:func:`reduced_model.rolling.simulate_rolling`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from .body import RigidBody
+from .fast import BatchedEllipsoidFoot, batched_initial_states, batched_rollout
+from .foot import EllipsoidFoot
+from .rolling import initial_state, simulate_rolling
+from .spatial import matrix_to_quat, so3_exp
+
+__all__ = [
+    "Section5Setup",
+    "section5_body",
+    "default_setup",
+    "Evaluator",
+    "SweepResult",
+    "sweep",
+    "OptimResult",
+    "steepest_descent",
+    "newton_solve",
+    "verify_with_reference",
+    "reproduce_paper_optimum",
+    "PAPER_OPTIMUM",
+]
+
+#: The optimum reported in Section V: (2 r_y [m], |w_init| [rad/s]).
+PAPER_OPTIMUM = (0.274, 1.22)
+
+
+@dataclass(frozen=True)
+class Section5Setup:
+    """Everything that defines the Section V design problem.
+
+    ``body``: mass properties in the stance-foot (sole) frame, z up, x forward. The foot is an
+    ellipsoid with semi-axes ``(foot_length/2, width/2, foot_height/2)`` whose lowest point sits at
+    the sole-frame origin. ``gamma_deg = (roll, pitch)``: initial orientation
+    ``R = Rx(roll) Ry(pitch)`` of the body in the floor frame; ``beta_deg``: direction of the
+    initial angular velocity in the floor plane, ``w_init = |w| (cos beta, sin beta, 0)``.
+    """
+
+    body: RigidBody
+    gamma_deg: tuple[float, float]
+    beta_deg: float
+    body_source: str = "user supplied"
+    foot_length: float = 0.3
+    foot_height: float = 0.05
+    t_step: float = 1.0
+    target: tuple[float, float] = (0.25, 0.0)
+    width_range: tuple[float, float] = (0.1, 0.3)
+    speed_range: tuple[float, float] = (1.1, 1.6)
+    grid: tuple[int, int] = (21, 26)
+    max_tilt_deg: float = 75.0
+    n_steps: int = 10
+    method: str = "rk8"
+
+    def __post_init__(self):
+        for nm in ("foot_length", "foot_height", "t_step"):
+            if not getattr(self, nm) > 0:
+                raise ValueError(f"{nm} must be positive, got {getattr(self, nm)}")
+        for nm in ("width_range", "speed_range"):
+            lo, hi = getattr(self, nm)
+            if not 0 < lo < hi:
+                raise ValueError(f"{nm} must be (low, high) with 0 < low < high, got {(lo, hi)}")
+        if min(self.grid) < 2:
+            raise ValueError(f"grid needs at least 2 points per axis, got {self.grid}")
+
+    @property
+    def orientation(self) -> np.ndarray:
+        roll, pitch = np.radians(self.gamma_deg)
+        return matrix_to_quat(so3_exp([roll, 0, 0]) @ so3_exp([0, pitch, 0]))
+
+    @property
+    def direction(self) -> np.ndarray:
+        b = np.radians(self.beta_deg)
+        return np.array([np.cos(b), np.sin(b), 0.0])
+
+    def semi_axes(self, width) -> np.ndarray:
+        width = np.atleast_1d(np.asarray(width, dtype=float))
+        if np.any(width <= 0):
+            raise ValueError(f"foot width must be > 0, got {width[width <= 0].tolist()}")
+        n = len(width)
+        return np.stack([np.full(n, self.foot_length / 2), width / 2,
+                         np.full(n, self.foot_height / 2)], axis=1)
+
+    def foot(self, width: float) -> EllipsoidFoot:
+        return EllipsoidFoot(self.semi_axes(width)[0], [0, 0, self.foot_height / 2],
+                             max_tilt_deg=self.max_tilt_deg, name="right")
+
+    def rigid_body(self, width: float) -> RigidBody:
+        """The body with its foot of the given width attached (for the reference path, MuJoCo)."""
+        b = self.body
+        return RigidBody(b.mass, b.com, b.J_com, {"right": self.foot(width)}, b.name)
+
+    def search_domain(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where optimisers may look: half the lower to twice the upper bound of each sweep range."""
+        lo = np.array([self.width_range[0], self.speed_range[0]]) / 2
+        hi = np.array([self.width_range[1], self.speed_range[1]]) * 2
+        return lo, hi
+
+    def initial_angular_velocity(self, speed: float) -> np.ndarray:
+        return speed * self.direction
+
+
+def section5_body(robot: str = "talos", posture: str = "half-sitting") -> tuple[RigidBody, str]:
+    """Locked inertia (Eq. 2) of a humanoid's torso + right (stance) leg, in the right sole frame."""
+    from .inertia import decompose_inertia
+    from .robots import load_robot, torso_and_stance_leg_inertia
+
+    rob = load_robot(robot)
+    q = rob.posture(posture)
+    I = torso_and_stance_leg_inertia(rob, q, stance="right")
+    d = decompose_inertia(I)
+    body = RigidBody(d.mass, d.com, d.J_com, name=f"{robot}_torso_right_leg")
+    src = (f"example-robot-data {robot}, posture {rob.posture_name(posture)!r}: locked inertia (Eq. 2) "
+           f"of every body except the left leg, in frame {rob.spec.right_foot!r}")
+    return body, src
+
+
+# The documented default (see the module docstring and the README): chosen by the search in
+# `testbed design --explore`, which prints the alternatives it considered.
+DEFAULT_ROBOT = "g1"
+DEFAULT_POSTURE = "neutral"
+DEFAULT_GAMMA_DEG = (-15.0, -20.0)
+DEFAULT_BETA_DEG = 40.0
+
+
+def default_setup(**overrides) -> Section5Setup:
+    robot = overrides.pop("robot", DEFAULT_ROBOT)
+    posture = overrides.pop("posture", DEFAULT_POSTURE)
+    body, src = section5_body(robot, posture)
+    kw = dict(body=body, body_source=src, gamma_deg=DEFAULT_GAMMA_DEG, beta_deg=DEFAULT_BETA_DEG)
+    kw.update(overrides)
+    return Section5Setup(**kw)
+
+
+# ----------------------------------------------------------------------------------------------
+# Evaluating the model
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Evaluator:
+    """Counts rollouts ("model evaluations") and batched calls for one study."""
+
+    setup: Section5Setup
+    n_rollouts: int = 0
+    n_batches: int = 0
+    wall_s: float = 0.0
+
+    def rollouts(self, widths, speeds, *, n_steps: int | None = None, setup=None):
+        s = setup or self.setup
+        widths = np.atleast_1d(np.asarray(widths, dtype=float))
+        speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+        widths, speeds = np.broadcast_arrays(widths, speeds)
+        t0 = time.perf_counter()
+        foot = BatchedEllipsoidFoot(s.semi_axes(widths), [0, 0, s.foot_height / 2],
+                                    max_tilt_deg=s.max_tilt_deg, name="right")
+        w = speeds[:, None] * s.direction
+        y0 = batched_initial_states(s.body, foot, s.orientation, w, spin="no_spin")
+        res = batched_rollout(s.body, foot, y0, spin="no_spin", duration=s.t_step,
+                              n_steps=n_steps or s.n_steps, method=s.method)
+        self.wall_s += time.perf_counter() - t0
+        self.n_rollouts += len(widths)
+        self.n_batches += 1
+        return res
+
+    def residuals(self, x: np.ndarray, setup=None) -> tuple[np.ndarray, np.ndarray]:
+        """``r_0(t_step) - r_0,des`` for rows ``x = (width, speed)``; and the valid flags.
+
+        Rows outside the search domain (``[low / 2, 2 high]`` of each sweep range), which an
+        optimiser's trial step may propose, are not simulated: their residual is ``nan`` and they
+        are flagged invalid. (A foot of width ~0 has unbounded curvature.)"""
+        s = setup or self.setup
+        x = np.atleast_2d(x)
+        r = np.full((len(x), 2), np.nan)
+        ok = np.zeros(len(x), dtype=bool)
+        lo, hi = s.search_domain()
+        inside = np.all((x >= lo) & (x <= hi), axis=1)
+        if np.any(inside):
+            res = self.rollouts(x[inside, 0], x[inside, 1], setup=s)
+            r[inside] = res.final_contact - np.asarray(s.target)
+            ok[inside] = np.isnan(res.left_surface_at)
+        return r, ok
+
+
+@dataclass
+class SweepResult:
+    table: pd.DataFrame  # one row per grid point
+    trails: np.ndarray  # (n_samples, N, 2) contact trails on the floor
+    t: np.ndarray
+    wall_s: float
+
+    def best(self) -> pd.Series:
+        valid = self.table[self.table["valid"]]
+        if valid.empty:
+            raise RuntimeError("no grid point stays on the usable foot surface for t_step")
+        return valid.loc[valid["d_m"].idxmin()]
+
+
+def sweep(setup: Section5Setup, evaluator: Evaluator | None = None, *,
+          trail_steps: int | None = None) -> SweepResult:
+    """The parameter sweep of Fig. 4 over ``grid`` points of (foot width, initial speed)."""
+    ev = evaluator or Evaluator(setup)
+    nw, ns = setup.grid
+    W, S = np.meshgrid(np.linspace(*setup.width_range, nw), np.linspace(*setup.speed_range, ns),
+                       indexing="ij")
+    W, S = W.ravel(), S.ravel()
+    t0 = time.perf_counter()
+    res = ev.rollouts(W, S, n_steps=trail_steps, setup=setup)
+    wall = time.perf_counter() - t0
+    end = res.final_contact
+    d = np.linalg.norm(end - np.asarray(setup.target), axis=1)
+    tab = pd.DataFrame({
+        "width_m": W, "speed_rad_s": S, "end_x_m": end[:, 0], "end_y_m": end[:, 1], "d_m": d,
+        "valid": np.isnan(res.left_surface_at), "left_surface_at_s": res.left_surface_at,
+        "min_y_m": res.trail[:, :, 1].min(axis=0), "max_y_m": res.trail[:, :, 1].max(axis=0),
+    })
+    return SweepResult(tab, res.trail, res.t, wall)
+
+
+@dataclass
+class OptimResult:
+    method: str
+    x: np.ndarray  # (width, speed)
+    d: float
+    path: np.ndarray  # iterates, (n_iter+1, 2)
+    d_path: np.ndarray
+    n_rollouts: int
+    n_iterations: int
+    converged: bool
+    message: str
+    wall_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {
+            "method": self.method, "width_m": float(self.x[0]), "speed_rad_s": float(self.x[1]),
+            "d_m": float(self.d), "iterations": self.n_iterations, "rollouts": self.n_rollouts,
+            "converged": self.converged, "message": self.message, "wall_s": self.wall_s,
+        }
+
+
+def _jacobian(ev: Evaluator, setup: Section5Setup, x: np.ndarray, rel_step: float = 1e-7):
+    """Residual at x and its forward-difference Jacobian, in one batched call of 3 rollouts."""
+    h = rel_step * np.maximum(np.abs(x), 1.0)
+    X = np.array([x, x + [h[0], 0], x + [0, h[1]]])
+    r, ok = ev.residuals(X, setup)
+    J = np.stack([(r[1] - r[0]) / h[0], (r[2] - r[0]) / h[1]], axis=1)
+    return r[0], J, bool(ok[0])
+
+
+def steepest_descent(setup: Section5Setup, x0, *, tol: float = 1e-6, max_iter: int = 300,
+                     evaluator: Evaluator | None = None) -> OptimResult:
+    """Steepest descent on ``f = d^2 / 2``, as the paper did (in 20-sim): direction ``-grad f``
+    (from a forward-difference Jacobian of the end point), step chosen by a batched line search
+    over 16 geometrically spaced lengths (one batched call). Stops when ``d <= tol``."""
+    ev = evaluator or Evaluator(setup)
+    n0 = ev.n_rollouts
+    t0 = time.perf_counter()
+    x = np.asarray(x0, dtype=float)
+    path, dpath = [x.copy()], []
+    alphas = np.geomspace(1e-4, 1e1, 16)
+    converged, msg = False, f"stopped after {max_iter} iterations"
+    for it in range(max_iter):
+        r, J, _ = _jacobian(ev, setup, x)
+        d = float(np.linalg.norm(r))
+        dpath.append(d)
+        if d <= tol:
+            converged, msg = True, f"d <= {tol:g} m after {it} iterations"
+            break
+        g = J.T @ r
+        X = x - alphas[:, None] * g
+        rr, ok = ev.residuals(X, setup)
+        f = np.where(ok, np.nan_to_num(np.sum(rr**2, axis=1), nan=np.inf), np.inf)
+        i = int(np.argmin(f))
+        if not f[i] < d * d:
+            msg = f"line search found no decrease at iteration {it}"
+            break
+        x = X[i]
+        path.append(x.copy())
+    else:
+        r, _, _ = _jacobian(ev, setup, x)
+        dpath.append(float(np.linalg.norm(r)))
+    return OptimResult("steepest descent", x, dpath[-1], np.array(path), np.array(dpath),
+                       ev.n_rollouts - n0, len(path) - 1, converged, msg,
+                       time.perf_counter() - t0)
+
+
+def newton_solve(setup: Section5Setup, x0, *, tol: float = 1e-9, max_iter: int = 20,
+                 evaluator: Evaluator | None = None) -> OptimResult:
+    """Newton's method on the square system ``r_0(t_step; width, speed) = r_0,des`` (two equations,
+    two unknowns, so ``d = 0`` is attainable) with a forward-difference Jacobian and step halving.
+    Every iteration is one batched call of 3 rollouts."""
+    ev = evaluator or Evaluator(setup)
+    n0 = ev.n_rollouts
+    t0 = time.perf_counter()
+    x = np.asarray(x0, dtype=float)
+    path, dpath = [x.copy()], []
+    converged, msg = False, f"stopped after {max_iter} iterations"
+    for it in range(max_iter):
+        r, J, _ = _jacobian(ev, setup, x)
+        d = float(np.linalg.norm(r))
+        dpath.append(d)
+        if d <= tol:
+            converged, msg = True, f"d <= {tol:g} m after {it} iterations"
+            break
+        try:
+            step = -np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            msg = "singular Jacobian"
+            break
+        # Trust region: at most a quarter of the sweep box per iteration, so a poor linearisation
+        # far from the root cannot throw the iterate to another root or out of the domain.
+        box = np.array([np.diff(setup.width_range)[0], np.diff(setup.speed_range)[0]])
+        step *= min(1.0, 0.25 / max(np.abs(step / box).max(), 1e-300))
+        # Step halving, all candidates in one batched call.
+        fr = 0.5 ** np.arange(6)
+        X = x + fr[:, None] * step
+        rr, ok = ev.residuals(X, setup)
+        dd = np.where(ok, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
+        i = int(np.argmax(dd < d)) if np.any(dd < d) else -1
+        if i < 0:
+            msg = f"no decrease along the Newton step at iteration {it}"
+            break
+        x = X[i]
+        path.append(x.copy())
+        if dd[i] <= tol:
+            dpath.append(float(dd[i]))
+            converged, msg = True, f"d <= {tol:g} m after {it + 1} iterations"
+            break
+    return OptimResult("Newton", x, dpath[-1], np.array(path), np.array(dpath),
+                       ev.n_rollouts - n0, len(path) - 1, converged, msg,
+                       time.perf_counter() - t0)
+
+
+def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> dict:
+    """Re-run a design point with the adaptive reference integrator (DOP853, events on)."""
+    width, speed = map(float, x)
+    body = setup.rigid_body(width)
+    y0 = initial_state(body, "right", setup.orientation, setup.initial_angular_velocity(speed),
+                       spin="no_spin", contact=[0.0, 0.0])
+    res = simulate_rolling(body, "right", y0, spin="no_spin", duration=setup.t_step,
+                           sample_dt=setup.t_step / 100, rtol=rtol, atol=rtol * 1e-2)
+    end = res.final_contact
+    return {
+        "stop_reason": res.stop_reason,
+        "end_x_m": float(end[0]), "end_y_m": float(end[1]),
+        "d_m": float(np.linalg.norm(end - np.asarray(setup.target))),
+        "energy_drift_rel": res.summary()["energy_drift_rel"],
+        "result": res,
+    }
+
+
+def reproduce_paper_optimum(setup: Section5Setup, *, paper_optimum=PAPER_OPTIMUM,
+                            pitch_values_deg=None, tol: float = 1e-9,
+                            evaluator: Evaluator | None = None) -> pd.DataFrame:
+    """Search ``gamma`` and ``beta`` (with the setup's inertia) under which the optimum of the
+    design problem is the paper's ``(2 r_y, |w_init|) = (0.274 m, 1.22 rad/s)``.
+
+    With the design point fixed at the paper's optimum, ``d = 0`` gives two equations in the three
+    unknowns (roll, pitch, beta): a one-parameter family. For each pitch in ``pitch_values_deg`` we
+    solve for (roll, beta) by Newton's method from the setup's values, then check that the found
+    point is also a proper optimum of the design problem (a Newton solve in (width, speed) from the
+    best sweep point lands on the paper's values). Returns one row per pitch, solved or not.
+    """
+    ev = evaluator or Evaluator(setup)
+    if pitch_values_deg is None:
+        pitch_values_deg = np.arange(-30.0, 0.1, 2.5)
+    xw = np.array(paper_optimum, dtype=float)
+    # Continuation: walk away from the setup's own pitch in both directions, starting each solve
+    # from the neighbour's solution.
+    p0 = setup.gamma_deg[1]
+    pitches = sorted(pitch_values_deg, key=lambda p: (abs(p - p0), p))
+    start = {}
+    rows = []
+    for pitch in pitches:
+        done = [p for p in start if (p - p0) * (pitch - p0) >= 0]
+        near = min(done, key=lambda p: abs(p - pitch)) if done else None
+        z = start[near].copy() if near is not None else np.array([setup.gamma_deg[0], setup.beta_deg])
+
+        def resid(Z):
+            out, oks = [], []
+            for zz in Z:
+                s = replace(setup, gamma_deg=(float(zz[0]), float(pitch)), beta_deg=float(zz[1]))
+                r, ok = ev.residuals(xw[None], setup=s)
+                out.append(r[0])
+                oks.append(ok[0])
+            return np.array(out), np.array(oks)
+
+        ok_solve, msg = False, ""
+        for _ in range(30):
+            h = 1e-6
+            Z = np.array([z, z + [h, 0], z + [0, h]])
+            r, ok = resid(Z)
+            d = float(np.linalg.norm(r[0]))
+            if d <= tol:
+                ok_solve, msg = True, "solved"
+                break
+            J = np.stack([(r[1] - r[0]) / h, (r[2] - r[0]) / h], axis=1)
+            try:
+                step = -np.linalg.solve(J, r[0])
+            except np.linalg.LinAlgError:
+                msg = "singular Jacobian"
+                break
+            step *= min(1.0, 10.0 / max(np.abs(step).max(), 1e-300))  # at most 10 degrees a step
+            fr = 0.5 ** np.arange(8)
+            rr, okk = resid(z + fr[:, None] * step)
+            dd = np.where(okk, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
+            if not np.any(dd < d):
+                msg = "no decrease"
+                break
+            z = z + fr[int(np.argmax(dd < d))] * step
+        else:
+            msg = "no convergence in 30 iterations"
+        if ok_solve:
+            start[pitch] = z.copy()
+        row = {"pitch_deg": float(pitch), "roll_deg": float(z[0]), "beta_deg": float(z[1]),
+               "d_at_paper_optimum_m": d, "solved": ok_solve, "message": msg}
+        if ok_solve:
+            s = replace(setup, gamma_deg=(float(z[0]), float(pitch)), beta_deg=float(z[1]))
+            sw = sweep(s, ev)
+            b = sw.best()
+            nt = newton_solve(s, [b["width_m"], b["speed_rad_s"]], evaluator=ev)
+            row.update({
+                "sweep_best_width_m": float(b["width_m"]), "sweep_best_speed_rad_s": float(b["speed_rad_s"]),
+                "optimum_width_m": float(nt.x[0]), "optimum_speed_rad_s": float(nt.x[1]),
+                "optimum_d_m": nt.d,
+                "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
+                "sweep_valid_fraction": float(sw.table["valid"].mean()),
+                "optimal_trail_min_y_m": float(_trail(s, ev, nt.x)[:, 1].min()),
+            })
+        rows.append(row)
+    return pd.DataFrame(rows).sort_values("pitch_deg").reset_index(drop=True)
+
+
+def _trail(setup: Section5Setup, ev: Evaluator, x, n_steps: int = 50) -> np.ndarray:
+    res = ev.rollouts([x[0]], [x[1]], n_steps=n_steps, setup=setup)
+    return res.trail[:, 0, :]

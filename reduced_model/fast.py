@@ -1,0 +1,175 @@
+"""Fast path: many rolling rollouts at once, fixed-step explicit Runge-Kutta over a batch.
+
+The right-hand side is the same Theorem 1 code as the reference path
+(:func:`reduced_model.rolling.rolling_terms`), evaluated on arrays with a leading batch dimension, so
+one numpy call advances hundreds of parameter sets. Each rollout may have its own foot semi-axes
+and initial state (the Section V sweep varies foot width and initial speed); inertia, CoM and
+the foot's placement are shared.
+
+Integrators: classical RK4 and the 12-stage 8th-order method of Dormand and Prince (the DOP853
+tableau, used with a fixed step). With no error control there are no events; instead every step
+records whether the contact is still on the usable surface, and a rollout that leaves it is
+flagged with the time it did.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from . import _batch as B
+from .body import GRAVITY, RigidBody
+from .foot import EllipsoidFoot
+from .rolling import n_rolling_dofs, rolling_rhs, rolling_terms
+
+__all__ = ["BatchedEllipsoidFoot", "BatchResult", "batched_rollout", "batched_initial_states"]
+
+
+class BatchedEllipsoidFoot(EllipsoidFoot):
+    """An :class:`EllipsoidFoot` whose semi-axes differ per batch element (shape ``(N, 3)``)."""
+
+    def __init__(self, semi_axes, center=(0.0, 0.0, 0.0), orientation=(1.0, 0.0, 0.0, 0.0),
+                 max_tilt_deg: float = 75.0, name: str = "foot"):
+        a = np.asarray(semi_axes, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise ValueError(f"batched semi_axes must have shape (N, 3), got {a.shape}")
+        bad = np.argwhere(~(a > 0))
+        if len(bad):
+            i = bad[0][0]
+            raise ValueError(f"semi_axes must all be > 0 (metres); row {i} is {a[i].tolist()}")
+        super().__init__(a[0], center, orientation, max_tilt_deg, name)
+        object.__setattr__(self, "semi_axes", a)
+
+    def with_semi_axes(self, semi_axes):
+        return BatchedEllipsoidFoot(semi_axes, self.center, self.orientation, self.max_tilt_deg,
+                                    self.name)
+
+    def subset(self, index) -> BatchedEllipsoidFoot:
+        return self.with_semi_axes(self.semi_axes[index])
+
+
+def _subset(foot, index):
+    return foot.subset(index) if isinstance(foot, BatchedEllipsoidFoot) else foot
+
+
+_RK4 = (
+    np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]]),
+    np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
+)
+_DOP853 = (_dop.A[: _dop.N_STAGES, : _dop.N_STAGES], _dop.B)
+METHODS = {"rk4": _RK4, "rk8": _DOP853}
+
+
+@dataclass
+class BatchResult:
+    """Final states ``y`` (N, 9+k), per-step contact trail ``trail`` (n_steps+1, N, 2) on the floor,
+    ``t`` the step times, ``left_surface_at`` (N,) the first time the contact left the usable
+    surface (``nan`` if never) and the number of right-hand-side evaluations (each one call over
+    the whole batch)."""
+
+    t: np.ndarray
+    y: np.ndarray
+    trail: np.ndarray
+    left_surface_at: np.ndarray
+    n_rhs: int
+
+    @property
+    def final_contact(self) -> np.ndarray:
+        return self.trail[-1]
+
+
+def batched_initial_states(body: RigidBody, foot: EllipsoidFoot, orientation, angular_velocity,
+                           contact=(0.0, 0.0), spin: str = "no_spin") -> np.ndarray:
+    """Initial states for a batch: shared orientation (quaternion) and contact, per-element feet
+    (``foot.semi_axes`` may be (N, 3)) and angular velocities ``(N, 3)`` (world frame)."""
+    k = n_rolling_dofs(spin)
+    w = np.atleast_2d(np.asarray(angular_velocity, dtype=float))
+    if w.shape[1] != 3:
+        raise ValueError(f"angular velocities must have shape (N, 3), got {w.shape}")
+    if k == 2 and np.any(np.abs(w[:, 2]) > 1e-12):
+        raise ValueError("spin mode 'no_spin' needs w_z = 0 for every rollout")
+    q = np.asarray(orientation, dtype=float)
+    q = q / np.linalg.norm(q)
+    semi = np.atleast_2d(foot.semi_axes)
+    N = max(len(w), len(semi))
+    R = B.quat_to_matrix(q)
+    r1 = foot.point_with_normal(np.broadcast_to(-R[2], (N, 3)))
+    p = np.array([contact[0], contact[1], 0.0]) - B.matvec(R, r1)
+    y = np.empty((N, 9 + k))
+    y[:, 0:4] = q
+    y[:, 4:7] = p
+    y[:, 7:9] = contact
+    y[:, 9:] = np.broadcast_to(w[:, :k], (N, k))
+    return y
+
+
+def batched_rollout(
+    body: RigidBody,
+    foot: EllipsoidFoot,
+    y0: np.ndarray,
+    *,
+    spin: str = "no_spin",
+    duration: float = 1.0,
+    n_steps: int = 100,
+    method: str = "rk8",
+    g: float = GRAVITY,
+) -> BatchResult:
+    """Integrate Theorem 1 for every row of ``y0`` with a fixed-step explicit Runge-Kutta method.
+
+    ``body`` supplies the (shared) inertia; ``foot`` may be a :class:`BatchedEllipsoidFoot`.
+    """
+    k = n_rolling_dofs(spin)
+    try:
+        A, b = METHODS[method]
+    except KeyError:
+        raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}") from None
+    y = np.array(y0, dtype=float)
+    if y.ndim != 2 or y.shape[1] != 9 + k:
+        raise ValueError(f"y0 must have shape (N, {9 + k}) for spin {spin!r}, got {y.shape}")
+    if n_steps < 1:
+        raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    I, m, c = body.inertia, body.mass, body.com
+    h = duration / n_steps
+    s = len(b)
+    N = y.shape[0]
+    trail = np.empty((n_steps + 1, N, 2))
+    left = np.full(N, np.nan)
+    n_rhs = 0
+
+    def f(yy, ft):
+        return rolling_rhs(rolling_terms(yy, I, m, c, ft, k, g=g), yy)
+
+    def contact_and_margin(yy, ft):
+        R = B.quat_to_matrix(yy[:, 0:4])
+        r1 = ft.point_with_normal(-R[:, 2, :])
+        r0 = yy[:, 4:7] + B.matvec(R, r1)
+        return r0[:, :2], ft.usable_margin(r1)
+
+    trail[0], margin = contact_and_margin(y, foot)
+    left[margin < 0] = 0.0
+    # A rollout that leaves the usable surface is frozen at the step where it did: its trail ends
+    # there and its state is not integrated further (it would leave the model's assumptions).
+    active = np.flatnonzero(np.isnan(left))
+    ft = foot if len(active) == N else _subset(foot, active)
+    for step in range(n_steps):
+        ya = y[active]
+        K = np.empty((s,) + ya.shape)
+        for i in range(s):
+            yi = ya + h * np.tensordot(A[i, :i], K[:i], axes=(0, 0)) if i else ya
+            K[i] = f(yi, ft)
+        n_rhs += s
+        ya = ya + h * np.tensordot(b, K, axes=(0, 0))
+        y[active] = ya
+        trail[step + 1] = trail[step]
+        trail[step + 1, active], margin = contact_and_margin(ya, ft)
+        out = margin < 0
+        if np.any(out):
+            left[active[out]] = (step + 1) * h
+            active = active[~out]
+            if len(active) == 0:
+                trail[step + 2:] = trail[step + 1]
+                break
+            ft = _subset(foot, active)
+    return BatchResult(np.linspace(0.0, duration, n_steps + 1), y, trail, left, n_rhs)
