@@ -1,0 +1,72 @@
+"""The batched fast path against the adaptive reference path (same physics, integration error only)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reduced_model.body import RigidBody
+from reduced_model.fast import BatchedEllipsoidFoot, batched_initial_states, batched_rollout
+from reduced_model.foot import EllipsoidFoot
+from reduced_model.rolling import initial_state, simulate_rolling
+from reduced_model.spatial import quat_from_axis_angle
+
+
+def _body():
+    J = np.array([[1.6, 0.02, -0.05], [0.02, 1.45, 0.03], [-0.05, 0.03, 0.35]])
+    return RigidBody(22.0, [0.01, 0.05, 0.45], J)
+
+
+@pytest.mark.parametrize("spin", ["free", "no_spin"])
+@pytest.mark.parametrize("method,n_steps,tol", [("rk8", 20, 1e-9), ("rk4", 100, 1e-7)])
+def test_fast_path_matches_reference(spin, method, n_steps, tol):
+    """Each batch element (its own foot width and initial speed) ends where the reference
+    integrator at rtol 1e-13 puts it, to within the fixed-step method's own error."""
+    rng = np.random.default_rng(3)
+    N = 6
+    semi = np.column_stack([np.full(N, 0.15), rng.uniform(0.05, 0.15, N), np.full(N, 0.025)])
+    foot = BatchedEllipsoidFoot(semi, center=[0, 0, 0.025], name="r")
+    q = quat_from_axis_angle([-0.6, -0.8, 0.1], 0.3)
+    w = rng.uniform(-0.5, 0.5, (N, 3)) + [0.3, 1.0, 0.0]
+    if spin == "no_spin":
+        w[:, 2] = 0.0
+    body = _body()
+    y0 = batched_initial_states(body, foot, q, w, spin=spin)
+    res = batched_rollout(body, foot, y0, spin=spin, duration=0.8, n_steps=n_steps, method=method)
+    for i in range(N):
+        b = RigidBody(body.mass, body.com, body.J_com,
+                      {"r": EllipsoidFoot(semi[i], [0, 0, 0.025], name="r")})
+        yi = initial_state(b, "r", q, w[i], spin=spin, contact=[0, 0])
+        np.testing.assert_allclose(y0[i], yi, atol=1e-14)
+        ref = simulate_rolling(b, "r", yi, spin=spin, duration=0.8, sample_dt=None,
+                               rtol=1e-13, atol=1e-14, max_lean_deg=89.0)
+        if ref.stop_reason != "duration":
+            assert not np.isnan(res.left_surface_at[i]) or ref.stop_reason != "left_usable_surface"
+            continue
+        assert np.isnan(res.left_surface_at[i])
+        np.testing.assert_allclose(res.final_contact[i], ref.final_contact, rtol=0, atol=tol)
+        np.testing.assert_allclose(res.y[i, 9:], ref.y[-1, 9:], rtol=0, atol=100 * tol)
+
+
+def test_rollout_that_leaves_the_foot_is_frozen_and_flagged():
+    foot = BatchedEllipsoidFoot([[0.15, 0.05, 0.025], [0.15, 0.137, 0.025]], center=[0, 0, 0.025])
+    body = RigidBody(30.0, [0, 0.0, 0.9], np.diag([3.0, 2.8, 0.5]))
+    q = quat_from_axis_angle([1, 0, 0], 0.05)
+    y0 = batched_initial_states(body, foot, q, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    res = batched_rollout(body, foot, y0, duration=2.0, n_steps=200)
+    assert not np.isnan(res.left_surface_at[0])
+    t_left = res.left_surface_at[0]
+    k = int(round(t_left / 0.01))
+    assert np.all(res.trail[k:, 0] == res.trail[k, 0])
+
+
+def test_fast_path_errors():
+    with pytest.raises(ValueError, match="row 1"):
+        BatchedEllipsoidFoot([[0.1, 0.1, 0.1], [0.1, -0.1, 0.1]])
+    foot = BatchedEllipsoidFoot([[0.1, 0.1, 0.05]])
+    body = _body()
+    y0 = batched_initial_states(body, foot, [1, 0, 0, 0], [[0.1, 0.2, 0.0]])
+    with pytest.raises(ValueError, match="unknown method 'euler'"):
+        batched_rollout(body, foot, y0, method="euler")
+    with pytest.raises(ValueError, match="w_z = 0"):
+        batched_initial_states(body, foot, [1, 0, 0, 0], [[0.1, 0.2, 0.3]], spin="no_spin")
