@@ -381,6 +381,7 @@ def simulate_rolling(
     friction: float | None = None,
     t0: float = 0.0,
     max_step: float = np.inf,
+    strike_tol: float = 1e-9,
 ) -> RollingResult:
     """Integrate Theorem 1 (Eq. 36) from state ``y0`` (see :func:`initial_state`) with DOP853.
 
@@ -470,7 +471,9 @@ def simulate_rolling(
 
     for ev, name in zip(events, names, strict=True):
         v0 = ev(t0, y0)
-        if v0 < 0:
+        # A foot that has just been left after an impact starts on the floor (height ~0, rising).
+        slack = strike_tol if name.startswith(StopReason.STRIKE) else 0.0
+        if v0 < -slack:
             raise ValueError(f"initial state already violates the condition '{name}' (value {v0:.3g})")
 
     t_end = t0 + duration
