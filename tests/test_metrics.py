@@ -1,0 +1,71 @@
+"""Comparison metrics."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from reduced_model.spatial import so3_exp
+from validation.metrics import align_in_time, discrete_frechet, orientation_errors, trail_deviation
+
+
+def frechet_recursive(P, Q):
+    """Eiter & Mannila's recursive definition, memoised: an independent reference."""
+
+    @functools.cache
+    def c(i, j):
+        d = float(np.linalg.norm(P[i] - Q[j]))
+        if i == 0 and j == 0:
+            return d
+        if i == 0:
+            return max(c(0, j - 1), d)
+        if j == 0:
+            return max(c(i - 1, 0), d)
+        return max(min(c(i - 1, j), c(i - 1, j - 1), c(i, j - 1)), d)
+
+    return c(len(P) - 1, len(Q) - 1)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_frechet_matches_recursive_definition(seed):
+    rng = np.random.default_rng(seed)
+    P = rng.normal(size=(rng.integers(1, 25), 2))
+    Q = rng.normal(size=(rng.integers(1, 25), 2))
+    assert discrete_frechet(P, Q) == pytest.approx(frechet_recursive(P, Q), abs=1e-15)
+
+
+def test_frechet_closed_forms():
+    x = np.linspace(0, 1, 50)
+    line = np.column_stack([x, 0 * x])
+    assert discrete_frechet(line, line) == 0.0
+    assert discrete_frechet(line, line + [0, 0.003]) == pytest.approx(0.003)
+    # walking the same path backwards needs a leash as long as the path
+    assert discrete_frechet(line, line[::-1]) == pytest.approx(1.0)
+
+
+def test_trail_deviation_units():
+    a = np.zeros((10, 2))
+    b = a + [0.0, 0.002]
+    d = trail_deviation(a, b)
+    assert d["trail_max_mm"] == pytest.approx(2.0)
+    assert d["trail_rms_mm"] == pytest.approx(2.0)
+    assert d["trail_frechet_mm"] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="time-aligned"):
+        trail_deviation(a, b[:5])
+
+
+def test_orientation_error_is_the_geodesic_angle():
+    R = np.stack([so3_exp([0.1, 0.2, 0.3])] * 3)
+    S = np.stack([r @ so3_exp([0.0, 0.0, a]) for r, a in zip(R, [0.0, 0.01, 2.0], strict=True)])
+    np.testing.assert_allclose(orientation_errors(R, S), [0.0, 0.01, 2.0], atol=1e-12)
+
+
+def test_align_in_time_refuses_to_extrapolate():
+    t = np.linspace(0, 1, 11)
+    v = np.column_stack([t, t**2])
+    out = align_in_time([0.25, 0.5], t, v)
+    np.testing.assert_allclose(out[:, 0], [0.25, 0.5])
+    with pytest.raises(ValueError, match="cannot align"):
+        align_in_time([0.0, 1.5], t, v)

@@ -1,0 +1,83 @@
+"""Trajectory and contact-trail comparison metrics, as tidy tables with units in column names."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from reduced_model.spatial import so3_log
+
+__all__ = ["orientation_errors", "discrete_frechet", "trail_deviation", "align_in_time",
+           "trajectory_errors", "relative_error"]
+
+
+def relative_error(measured, predicted) -> float:
+    """``(predicted - measured) / |measured|`` (nan if the measurement is zero)."""
+    m = float(measured)
+    return (float(predicted) - m) / abs(m) if m != 0 else float("nan")
+
+
+def orientation_errors(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
+    """Geodesic angle (rad) of ``R_a^T R_b`` for stacks of rotations ``(n, 3, 3)``."""
+    R_a, R_b = np.asarray(R_a), np.asarray(R_b)
+    return np.array([np.linalg.norm(so3_log(a.T @ b)) for a, b in zip(R_a, R_b, strict=True)])
+
+
+def discrete_frechet(P: np.ndarray, Q: np.ndarray) -> float:
+    """Discrete Frechet distance between polylines ``P`` (n, d) and ``Q`` (m, d) (Eiter & Mannila
+    1994): the shortest leash that lets two walkers traverse both curves monotonically."""
+    P, Q = np.asarray(P, float), np.asarray(Q, float)
+    if len(P) == 0 or len(Q) == 0:
+        raise ValueError("discrete_frechet needs two non-empty polylines")
+    D = np.linalg.norm(P[:, None, :] - Q[None, :, :], axis=2)
+    ca = np.empty_like(D)
+    ca[0, 0] = D[0, 0]
+    ca[0, 1:] = np.maximum.accumulate(D[0, 1:].clip(min=D[0, 0]))
+    ca[1:, 0] = np.maximum.accumulate(D[1:, 0].clip(min=D[0, 0]))
+    for i in range(1, len(P)):
+        prev = ca[i - 1]
+        # ca[i, j] = max(D[i, j], min(ca[i-1, j], ca[i-1, j-1], ca[i, j-1])): the row recurrence
+        # has a running dependence on ca[i, j-1], resolved with a short loop.
+        best = np.minimum(prev[1:], prev[:-1])
+        row = ca[i]
+        for j in range(1, len(Q)):
+            row[j] = max(D[i, j], min(best[j - 1], row[j - 1]))
+    return float(ca[-1, -1])
+
+
+def trail_deviation(trail_ref: np.ndarray, trail_test: np.ndarray) -> dict:
+    """Deviation of a contact trail (floor xy, time-aligned samples) from a reference trail."""
+    a, b = np.asarray(trail_ref, float), np.asarray(trail_test, float)
+    if a.shape != b.shape:
+        raise ValueError(f"trails must be time-aligned with equal shapes, got {a.shape} and {b.shape}")
+    e = np.linalg.norm(a - b, axis=1)
+    return {
+        "trail_max_mm": 1e3 * float(e.max()),
+        "trail_rms_mm": 1e3 * float(np.sqrt(np.mean(e**2))),
+        "trail_end_mm": 1e3 * float(e[-1]),
+        "trail_frechet_mm": 1e3 * discrete_frechet(a, b),
+        "trail_length_ref_mm": 1e3 * float(np.sum(np.linalg.norm(np.diff(a, axis=0), axis=1))),
+    }
+
+
+def align_in_time(t_ref: np.ndarray, t_other: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``values`` sampled at ``t_other`` onto ``t_ref`` (both increasing);
+    ``t_ref`` outside ``t_other``'s span is an error, not an extrapolation."""
+    t_ref, t_other = np.asarray(t_ref, float), np.asarray(t_other, float)
+    if t_ref[0] < t_other[0] - 1e-12 or t_ref[-1] > t_other[-1] + 1e-12:
+        raise ValueError(f"cannot align: reference times [{t_ref[0]}, {t_ref[-1]}] s exceed the other "
+                         f"run's [{t_other[0]}, {t_other[-1]}] s")
+    V = np.asarray(values, float)
+    flat = V.reshape(len(t_other), -1)
+    out = np.column_stack([np.interp(t_ref, t_other, flat[:, i]) for i in range(flat.shape[1])])
+    return out.reshape((len(t_ref),) + V.shape[1:])
+
+
+def trajectory_errors(t, R_ref, R_test, com_ref, com_test, w_ref, w_test) -> pd.DataFrame:
+    """Per-sample errors: orientation (geodesic, mrad), CoM position (mm), angular velocity (rad/s)."""
+    return pd.DataFrame({
+        "t_s": np.asarray(t, float),
+        "orientation_err_mrad": 1e3 * orientation_errors(R_ref, R_test),
+        "com_err_mm": 1e3 * np.linalg.norm(np.asarray(com_ref) - np.asarray(com_test), axis=1),
+        "angvel_err_rad_s": np.linalg.norm(np.asarray(w_ref) - np.asarray(w_test), axis=1),
+    })
