@@ -12,6 +12,7 @@ COMMANDS = [
     "inertia",
     "roll",
     "design",
+    "model",
 ]
 
 

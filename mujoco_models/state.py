@@ -1,0 +1,498 @@
+"""MuJoCo state read back, and set, in the paper's conventions.
+
+Conventions (see :mod:`reduced_model.conventions`): poses ``H_f0`` (frame f in the world), twists
+``T_f0_f = (omega, v)`` of a frame relative to the world expressed in that frame, angular first;
+6x6 inertias in (angular, linear) order. The free joint's ``(qpos, qvel)`` convert through
+:func:`~reduced_model.conventions.base_state_to_mujoco` and its inverse only.
+
+Every reader uses MuJoCo's derived quantities (``xpos``, ``xmat``, ``contact``...), which must be
+current: call :func:`mujoco.mj_forward` after changing ``qpos``/``qvel`` (the setters here do).
+After :func:`mujoco.mj_step` they describe the state *before* the step, and under RK4 an
+intermediate stage, so :func:`simulate` calls ``mj_forward`` before every sample.
+
+Potential energy and penetration
+    MuJoCo's contact is soft: a foot resting on the floor sinks by the contact's penetration
+    ``depth`` (a few micrometres with ``near_rigid``), which lowers the gravitational potential by
+    ``m g depth`` although the reduced model, with a rigid floor, has none of it.
+    :func:`potential_energy` with ``correct_penetration=True`` adds ``m g depth`` back (``depth``:
+    the largest penetration among the floor contacts), i.e. it evaluates the potential of the body
+    lifted out of the floor until it just touches. The elastic energy stored in the contact itself
+    is not counted (MuJoCo's contact is not a conservative spring).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from reduced_model.conventions import (
+    base_state_from_mujoco,
+    base_state_to_mujoco,
+    mujoco_velocity_map,
+)
+from reduced_model.inertia import locked_inertia, principal_inertia
+from reduced_model.rolling import n_rolling_dofs, rolling_terms
+from reduced_model.spatial import Ad, homogeneous, inverse_pose, matrix_to_quat, quat_to_matrix
+
+from .sim_model import SimModel
+
+__all__ = [
+    "Contact",
+    "body_pose",
+    "body_twist",
+    "base_state",
+    "joint_positions",
+    "joint_velocities",
+    "set_state",
+    "set_state_from_rolling",
+    "rolling_pose_twist",
+    "contacts",
+    "foot_contact",
+    "floor_distance",
+    "kinetic_energy",
+    "potential_energy",
+    "mass_matrix",
+    "mass_matrix_paper",
+    "locked_inertia_from_mass_matrix",
+    "locked_inertia_from_bodies",
+    "sample",
+    "SimRun",
+    "simulate",
+]
+
+
+# ----------------------------------------------------------------------------------------------
+# poses and twists
+# ----------------------------------------------------------------------------------------------
+
+
+def body_pose(sim: SimModel, data: mujoco.MjData, body: str | None = None, H_fb=None) -> np.ndarray:
+    """Pose ``H_f0`` in the world of the frame ``f`` fixed to ``body`` (default: the base) whose
+    pose in the body frame is ``H_fb`` (default: the body frame itself)."""
+    i = sim.body_id(body or sim.base_body)
+    H_b0 = homogeneous(data.xmat[i].reshape(3, 3).copy(), data.xpos[i].copy())
+    return H_b0 if H_fb is None else H_b0 @ np.asarray(H_fb, dtype=float)
+
+
+def body_twist(
+    sim: SimModel, data: mujoco.MjData, body: str | None = None, H_fb=None
+) -> np.ndarray:
+    """Twist ``T_f0_f = (omega, v)`` of frame ``f`` (fixed to ``body``, pose ``H_fb`` in it)
+    relative to the world, expressed in ``f``: ``T_f0_f = Ad(H_bf) T_b0_b``.
+
+    ``T_b0_b`` comes from :func:`mujoco.mj_objectVelocity` of the body frame (``mjOBJ_XBODY``) in
+    local coordinates, which is already (angular, linear) in the body frame.
+    """
+    i = sim.body_id(body or sim.base_body)
+    v = np.zeros(6)
+    mujoco.mj_objectVelocity(sim.model, data, mujoco.mjtObj.mjOBJ_XBODY, i, v, 1)
+    return v if H_fb is None else Ad(inverse_pose(np.asarray(H_fb, dtype=float))) @ v
+
+
+def base_state(sim: SimModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """``(H_b0, T_b0_b)`` of the base body read from its free joint's coordinates."""
+    a, v = sim.free_qpos_adr, sim.free_dof_adr
+    return base_state_from_mujoco(data.qpos[a : a + 7].copy(), data.qvel[v : v + 6].copy())
+
+
+def joint_positions(sim: SimModel, data: mujoco.MjData) -> dict[str, float]:
+    return {n: float(data.qpos[sim.model.jnt_qposadr[sim.joint_id(n)]]) for n in sim.joints}
+
+
+def joint_velocities(sim: SimModel, data: mujoco.MjData) -> dict[str, float]:
+    return {n: float(data.qvel[sim.model.jnt_dofadr[sim.joint_id(n)]]) for n in sim.joints}
+
+
+def _joint_values(sim: SimModel, values, what: str) -> dict[str, float]:
+    if values is None:
+        return {}
+    if isinstance(values, Mapping):
+        unknown = sorted(set(values) - set(sim.joints))
+        if unknown:
+            raise ValueError(
+                f"model {sim.name!r} has no (unlocked) joint(s) {unknown}; "
+                f"its joints: {list(sim.joints)}"
+            )
+        return {k: float(v) for k, v in values.items()}
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != (len(sim.joints),):
+        raise ValueError(
+            f"{what} must have {len(sim.joints)} entries in the order {list(sim.joints)}, "
+            f"got shape {arr.shape}"
+        )
+    return dict(zip(sim.joints, arr.tolist(), strict=True))
+
+
+def set_state(
+    sim: SimModel,
+    data: mujoco.MjData,
+    H_b0,
+    T_b0_b,
+    q: Mapping[str, float] | Sequence[float] | None = None,
+    qdot: Mapping[str, float] | Sequence[float] | None = None,
+    *,
+    time: float = 0.0,
+) -> None:
+    """Set the base pose ``H_b0`` and twist ``T_b0_b`` (paper conventions) and joint angles and
+    rates (by name or in :attr:`SimModel.joints` order; joints not given keep their build
+    configuration and zero rate), then run ``mj_forward``. Welded joints have no coordinates."""
+    H = np.asarray(H_b0, dtype=float)
+    if H.shape != (4, 4):
+        raise ValueError(f"H_b0 must be a 4x4 pose, got shape {H.shape}")
+    R = H[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+        raise ValueError("H_b0's rotation block is not a rotation matrix")
+    qpos7, qvel6 = base_state_to_mujoco(H, T_b0_b)
+    a, v = sim.free_qpos_adr, sim.free_dof_adr
+    mujoco.mj_resetData(sim.model, data)
+    if sim.ctrl0.size:
+        data.ctrl[:] = sim.ctrl0
+    qd = {n: sim.configuration.get(n, 0.0) for n in sim.joints}
+    qd.update(_joint_values(sim, q, "q"))
+    vd = _joint_values(sim, qdot, "qdot")
+    data.qpos[a : a + 7] = qpos7
+    data.qvel[v : v + 6] = qvel6
+    for n, val in qd.items():
+        data.qpos[sim.model.jnt_qposadr[sim.joint_id(n)]] = val
+    for n, val in vd.items():
+        data.qvel[sim.model.jnt_dofadr[sim.joint_id(n)]] = val
+    data.time = time
+    mujoco.mj_forward(sim.model, data)
+
+
+def rolling_pose_twist(
+    sim: SimModel, y, stance: str, spin: str = "free", body=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(H_b0, T_b0_b)`` of a reduced rolling state ``y = [q, p, r_0, w]``: the pose from
+    ``(q, p)`` and the twist ``T = X(r) w`` of Eq. (35), from
+    :func:`reduced_model.rolling.rolling_terms`. ``body`` (default: ``sim.reduced``) is the
+    reduced-model RigidBody, described in the base body's frame."""
+    body = sim.reduced if body is None else body
+    if body is None:
+        raise ValueError(
+            f"model {sim.name!r} has no reduced-model body; pass the RigidBody (base frame)"
+        )
+    k = n_rolling_dofs(spin)
+    y = np.asarray(y, dtype=float)
+    if y.shape != (9 + k,):
+        raise ValueError(
+            f"a rolling state with spin {spin!r} has {9 + k} entries, got shape {y.shape}"
+        )
+    terms = rolling_terms(y, body.inertia, body.mass, body.com, body.foot(stance), k)
+    return homogeneous(quat_to_matrix(y[:4]), y[4:7]), np.asarray(terms.T, dtype=float)
+
+
+def set_state_from_rolling(
+    sim: SimModel, data: mujoco.MjData, y, stance: str, spin: str = "free", *, body=None, **kwargs
+) -> tuple[np.ndarray, np.ndarray]:
+    """Set MuJoCo to the reduced rolling state ``y`` (pose, twist, and therefore the contact point
+    on the floor); joints at their build configuration unless ``q`` is given. Returns the
+    ``(H_b0, T_b0_b)`` set."""
+    H, T = rolling_pose_twist(sim, y, stance, spin, body)
+    set_state(sim, data, H, T, **kwargs)
+    return H, T
+
+
+# ----------------------------------------------------------------------------------------------
+# contacts
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One floor contact: the foot it belongs to, the point on the floor (z = 0), MuJoCo's
+    mid-penetration point, the penetration depth (>= 0 when penetrating), the contact force on the
+    foot in the world frame, and the slip velocity (tangential velocity of the foot's material point
+    at the contact, world frame)."""
+
+    foot: str
+    point_floor: np.ndarray
+    point_mid: np.ndarray
+    depth: float
+    force: np.ndarray
+    slip: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def normal_force(self) -> float:
+        return float(self.force @ self.normal)
+
+    @property
+    def tangential_force(self) -> float:
+        f = self.force - self.normal_force * self.normal
+        return float(np.linalg.norm(f))
+
+    @property
+    def slip_speed(self) -> float:
+        return float(np.linalg.norm(self.slip))
+
+
+def contacts(sim: SimModel, data: mujoco.MjData) -> list[Contact]:
+    """The floor contacts of ``data.contact`` (one per touching ellipsoid foot)."""
+    m = sim.model
+    floor = sim.geom_id(sim.floor)
+    foot_of = {sim.geom_id(g): f for f, g in sim.feet.items()}
+    out = []
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        if floor not in (g1, g2):
+            continue
+        other = g2 if g1 == floor else g1
+        if other not in foot_of:
+            continue
+        frame = c.frame.reshape(3, 3)
+        n = frame[0].copy()  # from geom1 to geom2
+        sign = 1.0 if g1 == floor else -1.0
+        n_up = sign * n  # from the floor into the foot
+        mujoco.mj_contactForce(m, data, i, f6)
+        f_world = frame.T @ f6[:3] * sign  # force on the foot
+        pos = c.pos.copy()
+        dist = float(c.dist)
+        p_floor = pos - 0.5 * dist * n_up
+        b = int(m.geom_bodyid[other])
+        v = np.zeros(6)
+        mujoco.mj_objectVelocity(m, data, mujoco.mjtObj.mjOBJ_XBODY, b, v, 0)
+        vp = v[3:] + np.cross(v[:3], p_floor - data.xpos[b])
+        slip = vp - (vp @ n_up) * n_up
+        out.append(Contact(foot_of[other], p_floor, pos, -dist, f_world, slip, n_up))
+    return out
+
+
+def foot_contact(sim: SimModel, data: mujoco.MjData, foot: str) -> Contact | None:
+    """The contact of ``foot`` with the floor, or ``None`` when it does not touch."""
+    sim.foot_geom(foot)
+    for c in contacts(sim, data):
+        if c.foot == foot:
+            return c
+    return None
+
+
+def floor_distance(sim: SimModel, data: mujoco.MjData, foot: str, distmax: float = 1.0):
+    """Signed distance of ``foot`` to the floor and the nearest points
+    ``(on the floor, on the foot)`` from :func:`mujoco.mj_geomDistance`, whether or not a contact
+    is active."""
+    fromto = np.zeros(6)
+    d = mujoco.mj_geomDistance(
+        sim.model, data, sim.geom_id(sim.floor), sim.foot_geom(foot), distmax, fromto
+    )
+    return float(d), fromto[:3].copy(), fromto[3:].copy()
+
+
+# ----------------------------------------------------------------------------------------------
+# energy and inertia
+# ----------------------------------------------------------------------------------------------
+
+
+def mass_matrix(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """MuJoCo's joint-space mass matrix (``mj_fullM``) in MuJoCo's coordinates."""
+    M = np.zeros((sim.model.nv, sim.model.nv))
+    mujoco.mj_fullM(sim.model, data, M)
+    return M
+
+
+def mass_matrix_paper(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """The mass matrix of Eq. (6) in the paper's coordinates ``Tbar = (T_b0_b, qdot)``:
+    ``M_paper = K^T M_mj K`` with ``K`` from :func:`reduced_model.conventions.mujoco_velocity_map`.
+    Requires the free joint's dofs to come first (true for every model built here)."""
+    if sim.free_dof_adr != 0:
+        raise ValueError(f"model {sim.name!r}: the free joint's dofs are not the first ones")
+    R = data.xmat[sim.base_id].reshape(3, 3)
+    K = mujoco_velocity_map(R, sim.model.nv - 6)
+    M = mass_matrix(sim, data)
+    return K.T @ M @ K
+
+
+def locked_inertia_from_mass_matrix(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """The locked inertia in the base frame, (angular, linear): the top-left block of Eq. (6) taken
+    from MuJoCo's ``mj_fullM`` after the free-joint velocity conversion."""
+    R = data.xmat[sim.base_id].reshape(3, 3)
+    K = mujoco_velocity_map(R, 0)
+    a = sim.free_dof_adr
+    M = mass_matrix(sim, data)[a : a + 6, a : a + 6]
+    return K.T @ M @ K
+
+
+def locked_inertia_from_bodies(
+    sim: SimModel, data: mujoco.MjData, body: str | None = None
+) -> np.ndarray:
+    """Eq. (2) summed over MuJoCo's bodies: each body's principal inertia (``body_mass``,
+    ``body_inertia`` at ``xipos``/``ximat``) moved into the frame of ``body`` (default: base)."""
+    m = sim.model
+    H_j0 = body_pose(sim, data, body)
+    inertias, H_ji = [], []
+    for i in range(1, m.nbody):
+        if m.body_mass[i] <= 0:
+            continue
+        inertias.append(principal_inertia(m.body_mass[i], m.body_inertia[i]))
+        H_i0 = homogeneous(data.ximat[i].reshape(3, 3).copy(), data.xipos[i].copy())
+        H_ji.append(inverse_pose(H_i0) @ H_j0)
+    return locked_inertia(inertias, H_ji)
+
+
+def kinetic_energy(sim: SimModel, data: mujoco.MjData) -> float:
+    """``1/2 qvel^T M qvel`` (J), equal to Eq. (5)'s ``1/2 Tbar^T M Tbar``."""
+    M = mass_matrix(sim, data)
+    return 0.5 * float(data.qvel @ M @ data.qvel)
+
+
+def potential_energy(
+    sim: SimModel, data: mujoco.MjData, *, correct_penetration: bool = True
+) -> float:
+    """Gravitational potential ``m g z_com`` (J, zero at the floor), plus ``m g depth`` for the
+    deepest floor penetration when ``correct_penetration`` (see the module docstring)."""
+    m = sim.total_mass
+    z = float(data.subtree_com[sim.base_id][2])
+    pe = m * sim.gravity * z
+    if correct_penetration:
+        depth = max([c.depth for c in contacts(sim, data)] + [0.0])
+        pe += m * sim.gravity * depth
+    return pe
+
+
+# ----------------------------------------------------------------------------------------------
+# sampling and simulation
+# ----------------------------------------------------------------------------------------------
+
+
+def sample(sim: SimModel, data: mujoco.MjData) -> dict:
+    """One row of readout at the current (forwarded) state: time, base pose and twist, CoM,
+    energies and, per foot, the contact point on the floor, depth, forces and slip speed.
+
+    Column names follow :func:`reduced_model.rolling.simulate_rolling`'s table where they mean the
+    same thing (``p_x_m``, ``w_x_rad_s`` world angular velocity, ``contact_floor_x_m``...).
+    """
+    H, T = body_pose(sim, data), body_twist(sim, data)
+    R = H[:3, :3]
+    w_world = R @ T[:3]
+    com = data.subtree_com[sim.base_id]
+    row = {
+        "t_s": float(data.time),
+        "p_x_m": H[0, 3],
+        "p_y_m": H[1, 3],
+        "p_z_m": H[2, 3],
+        "w_x_rad_s": w_world[0],
+        "w_y_rad_s": w_world[1],
+        "w_z_rad_s": w_world[2],
+        "v_b_x_m_s": T[3],
+        "v_b_y_m_s": T[4],
+        "v_b_z_m_s": T[5],
+        "com_x_m": com[0],
+        "com_y_m": com[1],
+        "com_z_m": com[2],
+    }
+    qw, qx, qy, qz = matrix_to_quat(R)
+    row.update({"q_w": qw, "q_x": qx, "q_y": qy, "q_z": qz})
+    cs = {c.foot: c for c in contacts(sim, data)}
+    depth = 0.0
+    for foot in sim.feet:
+        c = cs.get(foot)
+        if c is None:
+            vals = dict.fromkeys(
+                (
+                    "contact_floor_x_m",
+                    "contact_floor_y_m",
+                    "penetration_m",
+                    "normal_force_N",
+                    "tangential_force_N",
+                    "slip_speed_m_s",
+                ),
+                np.nan,
+            )
+        else:
+            depth = max(depth, c.depth)
+            vals = {
+                "contact_floor_x_m": c.point_floor[0],
+                "contact_floor_y_m": c.point_floor[1],
+                "penetration_m": c.depth,
+                "normal_force_N": c.normal_force,
+                "tangential_force_N": c.tangential_force,
+                "slip_speed_m_s": c.slip_speed,
+            }
+        row.update({f"{foot}_{k}": v for k, v in vals.items()})
+    ke = kinetic_energy(sim, data)
+    pe_raw = potential_energy(sim, data, correct_penetration=False)
+    pe = pe_raw + sim.total_mass * sim.gravity * depth
+    row.update({"kinetic_J": ke, "potential_raw_J": pe_raw, "potential_J": pe, "energy_J": ke + pe})
+    for n, val in joint_positions(sim, data).items():
+        row[f"{n}_rad"] = val
+    return row
+
+
+@dataclass
+class SimRun:
+    """A MuJoCo run: one row per sample, and why it stopped (``duration``: ran to the end)."""
+
+    table: pd.DataFrame
+    stop_reason: str
+    message: str
+
+    @property
+    def completed(self) -> bool:
+        return self.stop_reason == "duration"
+
+
+def _warnings(data) -> np.ndarray:
+    return np.array([w.number for w in data.warning])
+
+
+def simulate(
+    sim: SimModel,
+    data: mujoco.MjData,
+    duration: float,
+    *,
+    sample_every: int = 1,
+    require_contact: str | None = None,
+    ctrl=None,
+) -> SimRun:
+    """Step MuJoCo from the state in ``data`` for ``duration`` seconds, sampling every
+    ``sample_every`` steps (and the first and last state).
+
+    Stops early, with the reason, when the state turns non-finite (``non_finite_state``), MuJoCo
+    raises a warning (``mujoco_warning:<name>``), or the foot ``require_contact`` leaves the floor
+    (``contact_lost:<foot>``). ``ctrl(t, data)`` may return the actuator controls for each step.
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be positive (s), got {duration}")
+    if sample_every < 1:
+        raise ValueError(f"sample_every must be >= 1, got {sample_every}")
+    if require_contact is not None:
+        sim.foot_geom(require_contact)
+    m = sim.model
+    n = int(round(duration / m.opt.timestep))
+    rows = []
+    reason, message = "duration", f"ran {n} steps of {m.opt.timestep} s"
+    w0 = _warnings(data)
+    mujoco.mj_forward(m, data)
+    rows.append(sample(sim, data))
+    for k in range(1, n + 1):
+        if ctrl is not None:
+            data.ctrl[:] = ctrl(data.time, data)
+        mujoco.mj_step(m, data)
+        mujoco.mj_forward(m, data)
+        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            reason, message = "non_finite_state", f"non-finite state at t = {data.time:.6f} s"
+            break
+        w = _warnings(data)
+        if np.any(w > w0):
+            idx = int(np.argmax(w > w0))
+            wname = mujoco.mjtWarning(idx).name
+            reason, message = (
+                f"mujoco_warning:{wname}",
+                f"MuJoCo warning {wname} at t = {data.time:.6f} s",
+            )
+            rows.append(sample(sim, data))
+            break
+        lost = require_contact is not None and foot_contact(sim, data, require_contact) is None
+        if k % sample_every == 0 or k == n or lost:
+            rows.append(sample(sim, data))
+        if lost:
+            reason = f"contact_lost:{require_contact}"
+            message = f"foot {require_contact!r} left the floor at t = {data.time:.6f} s"
+            break
+    return SimRun(pd.DataFrame(rows), reason, message)
