@@ -50,7 +50,11 @@ from .foot import EllipsoidFoot
 from .rolling import SPIN_MODES, RollingResult, initial_state, simulate_rolling
 
 __all__ = ["CaseError", "RollingCase", "load_toml", "parse_rolling_case", "load_rolling_case",
-           "FieldReader"]
+           "FieldReader", "VALIDATION_SECTIONS"]
+
+#: Top-level tables that the validation layer owns; a rolling-only reader keeps them in
+#: ``case.extra`` without interpreting them.
+VALIDATION_SECTIONS = ("validation", "mujoco", "tolerances")
 
 
 class CaseError(ValueError):
@@ -250,9 +254,10 @@ def _parse_foot(r: FieldReader, name: str) -> EllipsoidFoot:
 
 
 def parse_rolling_case(data: dict, source: str = "<case>", *,
-                       extra_sections: tuple[str, ...] = ()) -> RollingCase:
+                       extra_sections: tuple[str, ...] = VALIDATION_SECTIONS) -> RollingCase:
     """Build a :class:`RollingCase` from a parsed TOML table. ``extra_sections`` are top-level
-    tables other layers own (e.g. ``mujoco``); they are returned untouched in ``case.extra``."""
+    tables other layers own (by default :data:`VALIDATION_SECTIONS`); they are returned untouched
+    in ``case.extra``."""
     top = FieldReader(data, "", source)
     name = top.string("name")
     description = top.string("description", "")

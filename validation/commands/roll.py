@@ -21,8 +21,7 @@ def run(args) -> int:
     from reduced_model.case import load_toml, parse_rolling_case
 
     path = resolve_case_path(args.case)
-    case = parse_rolling_case(load_toml(path), str(path),
-                              extra_sections=("mujoco", "tolerances", "validation"))
+    case = parse_rolling_case(load_toml(path), str(path))
     res = case.run()
     summary = {"case": case.name, "file": str(path), "body_source": case.body_source,
                "spin": case.spin, **res.summary()}
