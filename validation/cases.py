@@ -32,48 +32,54 @@ from reduced_model.case import CaseError, FieldReader, RollingCase, load_toml, p
 CASES_DIR = Path(__file__).with_name("cases")
 
 #: kind -> (parameter spec, metric names allowed in [tolerances]).
-#: A parameter spec maps a key to (type, default); type is one of "number", "integer", "string",
-#: "vector2", "vector3", "table", "boolean". ``...`` as default means required.
+#: A parameter spec maps a key to (type, default, constraint); type is one of "number", "integer",
+#: "string", "vector2", "vector3", "table", "boolean"; constraint is None, "positive",
+#: "nonnegative", "increasing_positive" (a range), "robot" (a robot name) or a tuple of choices.
 KINDS: dict[str, tuple[dict, tuple[str, ...]]] = {
     "roll": (
-        {"body_origin": ("string", "as_given")},
+        {"body_origin": ("string", "as_given", ("as_given", "com"))},
         ("trail_max_mm", "trail_rms_mm", "trail_end_mm", "trail_frechet_mm", "orientation_max_mrad",
          "com_max_mm", "angvel_max_rad_s", "energy_drift_mujoco_mJ", "slip_max_mm_s",
          "penetration_max_um", "reduced_energy_drift_rel"),
     ),
     "section5_optimum": (
-        {"robot": ("string", None), "posture": ("string", None), "gamma_deg": ("vector2", None),
-         "beta_deg": ("number", None)},
+        {"robot": ("string", None, None), "posture": ("string", None, None),
+         "gamma_deg": ("vector2", None, None), "beta_deg": ("number", None, None)},
         ("trail_max_mm", "trail_rms_mm", "trail_end_mm", "trail_frechet_mm", "orientation_max_mrad",
          "com_max_mm", "angvel_max_rad_s", "energy_drift_mujoco_mJ", "slip_max_mm_s",
          "penetration_max_um", "reduced_energy_drift_rel", "d_reduced_m", "d_mujoco_mm"),
     ),
     "drops": (
-        {"count": ("integer", 24), "seed": ("integer", 0), "width_m": ("number", None),
-         "tilt_deg_max": ("number", 12.0), "down_speed_range": ("vector2", [0.2, 1.0]),
-         "lateral_speed_max": ("number", 0.2), "angular_speed_max": ("number", 1.0),
-         "gap_mm": ("number", 1.0)},
+        {"count": ("integer", 24, "positive"), "seed": ("integer", 0, "nonnegative"),
+         "width_m": ("number", None, "positive"), "tilt_deg_max": ("number", 12.0, "nonnegative"),
+         "down_speed_range": ("vector2", [0.2, 1.0], "increasing_positive"),
+         "lateral_speed_max": ("number", 0.2, "nonnegative"),
+         "angular_speed_max": ("number", 1.0, "nonnegative"), "gap_mm": ("number", 1.0, "positive")},
         ("impacts", "loss_rel_err_eq27_max", "loss_rel_err_eq27_mean", "loss_rel_err_eq17_max",
          "eq26_vs_eq27_max", "twist_err_rel_max"),
     ),
     "locked_biped": (
-        {"posture": ("table", {}), "tilt_rad": ("number", 0.06), "duration": ("number", 0.45),
-         "total_mass": ("number", 40.0), "leg_mass_fraction": ("number", 0.3)},
+        {"posture": ("table", {}, None), "tilt_rad": ("number", 0.06, None),
+         "duration": ("number", 0.45, "positive"), "total_mass": ("number", 40.0, "positive"),
+         "leg_mass_fraction": ("number", 0.3, "positive")},
         ("weld_vs_single_pos_mm", "weld_vs_single_rot_mrad", "reduced_trail_max_mm",
          "strike_time_err_ms", "post_impact_twist_rel_err", "impacts"),
     ),
     "rocking": (
-        {"posture": ("table", {}), "tilt_rad": ("number", 0.04), "roll_rate": ("number", 0.0),
-         "duration": ("number", 6.0), "total_mass": ("number", 40.0),
-         "leg_mass_fraction": ("number", 0.3), "foot_semi_axes": ("vector3", None)},
+        {"posture": ("table", {}, None), "tilt_rad": ("number", 0.04, None),
+         "roll_rate": ("number", 0.0, None), "duration": ("number", 6.0, "positive"),
+         "total_mass": ("number", 40.0, "positive"), "leg_mass_fraction": ("number", 0.3, "positive"),
+         "foot_semi_axes": ("vector3", None, "positive")},
         ("impacts", "energy_after_rel_err_max", "loss_rel_err_eq27_max", "impact_time_err_max_ms",
          "reduced_impacts"),
     ),
     "humanoid_drop": (
-        {"robot": ("string", "talos"), "posture": ("string", "half-sitting"),
-         "count": ("integer", 6), "seed": ("integer", 0), "tilt_deg_max": ("number", 8.0),
-         "down_speed_range": ("vector2", [0.3, 1.0]), "kp": ("number", 3000.0),
-         "kv": ("number", 30.0), "gap_mm": ("number", 1.0)},
+        {"robot": ("string", "talos", "robot"), "posture": ("string", "half-sitting", None),
+         "count": ("integer", 6, "positive"), "seed": ("integer", 0, "nonnegative"),
+         "tilt_deg_max": ("number", 8.0, "positive"),
+         "down_speed_range": ("vector2", [0.3, 1.0], "increasing_positive"),
+         "kp": ("number", 3000.0, "positive"), "kv": ("number", 30.0, "nonnegative"),
+         "gap_mm": ("number", 1.0, "positive")},
         ("impacts", "loss_rel_err_eq27_max", "loss_rel_err_eq17_max", "eq26_vs_eq27_max",
          "measured_between_fraction"),
     ),
@@ -128,28 +134,41 @@ def validation_case_paths() -> dict[str, Path]:
     return out
 
 
-def _read_param(r: FieldReader, key: str, typ: str, default):
+def _read_param(r: FieldReader, key: str, typ: str, default, constraint):
     if typ == "number":
-        return r.number(key, default)
-    if typ == "integer":
-        return r.integer(key, default, minimum=1)
-    if typ == "string":
-        return r.string(key, default)
-    if typ == "boolean":
-        return r.boolean(key, default)
-    if typ in ("vector2", "vector3"):
+        v = r.number(key, default, positive=constraint == "positive",
+                     nonnegative=constraint == "nonnegative")
+    elif typ == "integer":
+        v = r.integer(key, default, minimum=1 if constraint == "positive" else 0
+                      if constraint == "nonnegative" else None)
+    elif typ == "string":
+        choices = constraint if isinstance(constraint, tuple) else None
+        if constraint == "robot":
+            from reduced_model.robots import robot_names
+
+            choices = robot_names()
+        v = r.string(key, default, choices=choices)
+    elif typ == "boolean":
+        v = r.boolean(key, default)
+    elif typ in ("vector2", "vector3"):
         n = 2 if typ == "vector2" else 3
-        v = r.array(key, (n,), default)
-        return None if v is None else [float(x) for x in v]
-    if typ == "table":
+        a = r.array(key, (n,), default)
+        v = None if a is None else [float(x) for x in a]
+        if v is not None and constraint in ("positive", "increasing_positive") and min(v) <= 0:
+            raise r.error(key, f"must be positive, got {v}")
+        if v is not None and constraint == "increasing_positive" and not v[0] <= v[1]:
+            raise r.error(key, f"must be a range [low, high] with low <= high, got {v}")
+    elif typ == "table":
         v = r.raw(key, default)
         if not isinstance(v, dict):
             raise r.error(key, f"must be a table, got {v!r}")
         for k, x in v.items():
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise r.error(key, f"entry {k!r} must be a number (rad), got {x!r}")
-        return {k: float(x) for k, x in v.items()}
-    raise AssertionError(typ)
+        v = {k: float(x) for k, x in v.items()}
+    else:
+        raise ValueError(f"internal: unknown parameter type {typ!r}")
+    return v
 
 
 def parse_validation_case(data: dict, source: str, path: Path | None = None) -> ValidationCase:
@@ -159,7 +178,7 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
     val = top.sub("validation")
     kind = val.string("kind", choices=sorted(KINDS))
     spec, metrics = KINDS[kind]
-    params = {k: _read_param(val, k, typ, default) for k, (typ, default) in spec.items()}
+    params = {k: _read_param(val, k, typ, default, con) for k, (typ, default, con) in spec.items()}
     val.finish()
     mj = top.sub("mujoco", required=False)
     profile, overrides = "near_rigid", {}

@@ -12,6 +12,8 @@ COMMANDS = [
     "inertia",
     "roll",
     "design",
+    "validate",
+    "report",
     "model",
 ]
 

@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--beta", type=float, help="direction of the initial angular velocity, degrees")
     p.add_argument("--grid", nargs=2, type=int, metavar=("NW", "NS"), help="sweep grid size")
     p.add_argument("--no-reproduce", action="store_true", help="skip the reproduction study")
-    p.add_argument("--out", default="reports/section5", help="output folder (default %(default)s)")
+    p.add_argument("--out", default="out/section5", help="output folder (default %(default)s)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
