@@ -478,21 +478,42 @@ def simulate_rolling(
 
     t_end = t0 + duration
     reason, message = StopReason.DURATION, "reached the requested duration"
+    # Event functions are evaluated at every accepted step; this one records the last accepted
+    # (finite) time, so that a run whose state turns non-finite can be re-integrated up to it.
+    accepted = {"t": t0}
+
+    def ev_track(t, y):
+        if np.all(np.isfinite(y)):
+            accepted["t"] = max(accepted["t"], t)
+        return 1.0
+
+    def integrate(t_stop_at):
+        return solve_ivp(rhs, (t0, t_stop_at), y0, method="DOP853", rtol=rtol, atol=atol,
+                         dense_output=True, events=[*events, ev_track], max_step=max_step)
+
     try:
-        sol = solve_ivp(rhs, (t0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=True, events=events, max_step=max_step)
-        if sol.status == -1:
-            reason, message = StopReason.SOLVER, sol.message
-        t_stop = float(sol.t[-1])
-        if sol.status == 1:
-            hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
-            t_hit, idx = min(hits)
-            reason = names[idx]
-            message = f"event '{reason}' at t = {t_hit:.6f} s"
-            t_stop = float(t_hit)
-        dense = sol.sol
+        sol = integrate(t_end)
     except _NonFinite as exc:
-        raise RuntimeError(f"rolling state became non-finite at t = {exc.args[0]} s") from None
+        t_bad = float(exc.args[0])
+        t_ok = accepted["t"]
+        if t_ok <= t0:
+            raise RuntimeError(f"rolling state became non-finite at t = {t_bad} s, before the "
+                               "first accepted step") from None
+        sol = integrate(t_ok)  # deterministic: the same accepted steps, now ending before t_bad
+        sol.status = 2
+        reason = StopReason.NON_FINITE
+        message = (f"the state became non-finite at t = {t_bad:.6f} s; trajectory kept up to the "
+                   f"last accepted step, t = {t_ok:.6f} s")
+    if sol.status == -1:
+        reason, message = StopReason.SOLVER, sol.message
+    t_stop = float(sol.t[-1])
+    if sol.status == 1:
+        hits = [(te[0], i) for i, te in enumerate(sol.t_events[: len(events)]) if len(te)]
+        t_hit, idx = min(hits)
+        reason = names[idx]
+        message = f"event '{reason}' at t = {t_hit:.6f} s"
+        t_stop = float(t_hit)
+    dense = sol.sol
 
     if sample_dt is None:
         ts = sol.t

@@ -329,3 +329,19 @@ def test_quaternion_helper_consistency():
     q = quat_multiply(quat_from_axis_angle([0, 0, 1], 0.3), quat_from_axis_angle([1, 0, 0], 0.2))
     np.testing.assert_allclose(quat_to_matrix(q), so3_exp([0, 0, 0.3]) @ so3_exp([0.2, 0, 0]),
                                atol=1e-14)
+
+
+def test_non_finite_state_stops_with_reason(monkeypatch):
+    """A state that turns non-finite ends the run with a stated reason and the trajectory up to
+    the last accepted step (the applied wrench blows up after t = 0.3 s)."""
+    body, q0, w0 = random_stable_case(2, "free")
+    y0 = initial_state(body, "f", q0, w0, contact=[0.0, 0.0])
+
+    def wrench(t, y):
+        return np.full(6, np.nan) if t > 0.3 else np.zeros(6)
+
+    res = simulate_rolling(body, "f", y0, duration=1.0, applied_wrench=wrench)
+    assert res.stop_reason == "non_finite_state"
+    assert "non-finite" in res.message
+    assert 0.2 < res.stop_time <= 0.3 + 1e-9
+    assert np.all(np.isfinite(res.y))
