@@ -73,21 +73,39 @@ def build_single_body(
     # the body's inertia (the Reaction Mass Pendulum of the paper's ref. [19]) at the CoM along the
     # principal axes, and a capsule from the first foot to the CoM.
     com = np.asarray(body.com, dtype=float)
-    b.add_geom(name="com_marker", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], pos=com,
-               rgba=[0.2, 0.4, 0.9, 1], group=1)
+    b.add_geom(
+        name="com_marker",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.02, 0, 0],
+        pos=com,
+        rgba=[0.2, 0.4, 0.9, 1],
+        group=1,
+    )
     dec = decompose_inertia(body.inertia)
     try:
         axes = equivalent_ellipsoid(dec.mass, dec.principal_moments)
     except ValueError:
         axes = None  # a degenerate (planar) mass distribution has no equivalent ellipsoid
     if axes is not None:
-        b.add_geom(name="inertia_ellipsoid", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=axes,
-                   pos=com, quat=matrix_to_quat(dec.principal_axes), rgba=[0.25, 0.45, 0.8, 0.35],
-                   group=1)
+        b.add_geom(
+            name="inertia_ellipsoid",
+            type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+            size=axes,
+            pos=com,
+            quat=matrix_to_quat(dec.principal_axes),
+            rgba=[0.25, 0.45, 0.8, 0.35],
+            group=1,
+        )
     foot_c = body.foot(names[0]).center
     if np.linalg.norm(com - foot_c) > 1e-3:
-        b.add_geom(name="leg_visual", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.02, 0, 0],
-                   fromto=np.concatenate([foot_c, com]), rgba=[0.5, 0.5, 0.55, 1], group=1)
+        b.add_geom(
+            name="leg_visual",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[0.02, 0, 0],
+            fromto=np.concatenate([foot_c, com]),
+            rgba=[0.5, 0.5, 0.55, 1],
+            group=1,
+        )
     apply_profile(spec, prof, "floor", geoms.values())
     model = compile_spec(spec, f"the single-body model of {body.name!r}")
     return SimModel(

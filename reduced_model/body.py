@@ -36,7 +36,9 @@ class RigidBody:
             raise ValueError(f"body mass must be a positive number of kg, got {self.mass}")
         com = np.asarray(self.com, dtype=float)
         if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise ValueError(f"body com must be a finite 3-vector, got {np.asarray(self.com).tolist()}")
+            raise ValueError(
+                f"body com must be a finite 3-vector, got {np.asarray(self.com).tolist()}"
+            )
         J = check_rotational_inertia(self.J_com, "body inertia J_com")
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "com", com)

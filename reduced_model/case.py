@@ -49,8 +49,15 @@ from .body import GRAVITY, RigidBody
 from .foot import EllipsoidFoot
 from .rolling import SPIN_MODES, RollingResult, initial_state, simulate_rolling
 
-__all__ = ["CaseError", "RollingCase", "load_toml", "parse_rolling_case", "load_rolling_case",
-           "FieldReader", "VALIDATION_SECTIONS"]
+__all__ = [
+    "CaseError",
+    "RollingCase",
+    "load_toml",
+    "parse_rolling_case",
+    "load_rolling_case",
+    "FieldReader",
+    "VALIDATION_SECTIONS",
+]
 
 #: Top-level tables that the validation layer owns; a rolling-only reader keeps them in
 #: ``case.extra`` without interpreting them.
@@ -87,8 +94,9 @@ class FieldReader:
             raise CaseError(f"{self.source}: missing field '{self._name(key)}'")
         return None if default is ... else default
 
-    def number(self, key: str, default: Any = ..., *, positive: bool = False,
-               nonnegative: bool = False) -> float | None:
+    def number(
+        self, key: str, default: Any = ..., *, positive: bool = False, nonnegative: bool = False
+    ) -> float | None:
         v = self.raw(key, default)
         if v is None:
             return None
@@ -138,7 +146,9 @@ class FieldReader:
         try:
             a = np.asarray(v, dtype=float)
         except (TypeError, ValueError):
-            raise self.error(key, f"must be an array of numbers with shape {shape}, got {v!r}") from None
+            raise self.error(
+                key, f"must be an array of numbers with shape {shape}, got {v!r}"
+            ) from None
         if a.shape != shape:
             raise self.error(key, f"must have shape {shape}, got {a.shape}")
         if not np.all(np.isfinite(a)):
@@ -155,8 +165,10 @@ class FieldReader:
         unknown = sorted(set(self.table) - self.used)
         if unknown:
             where = f"[{self.path}]" if self.path else "the top level"
-            raise CaseError(f"{self.source}: unknown field(s) {unknown} in {where}; "
-                            f"known here: {sorted(self.used)}")
+            raise CaseError(
+                f"{self.source}: unknown field(s) {unknown} in {where}; "
+                f"known here: {sorted(self.used)}"
+            )
 
     def wrap(self, key: str, fn):
         """Run ``fn`` and re-raise its ValueError as a CaseError naming ``key``."""
@@ -204,13 +216,28 @@ class RollingCase:
     extra: dict = field(default_factory=dict)
 
     def initial_state(self) -> np.ndarray:
-        return initial_state(self.body, self.stance, self.orientation, self.angular_velocity,
-                             spin=self.spin, contact=self.contact, position=self.position)
+        return initial_state(
+            self.body,
+            self.stance,
+            self.orientation,
+            self.angular_velocity,
+            spin=self.spin,
+            contact=self.contact,
+            position=self.position,
+        )
 
     def run(self, **overrides) -> RollingResult:
-        kw = dict(spin=self.spin, duration=self.duration, sample_dt=self.sample_dt, rtol=self.rtol,
-                  atol=self.atol, g=self.gravity, max_lean_deg=self.max_lean_deg,
-                  friction=self.friction, stop_on_strike=self.stop_on_strike)
+        kw = dict(
+            spin=self.spin,
+            duration=self.duration,
+            sample_dt=self.sample_dt,
+            rtol=self.rtol,
+            atol=self.atol,
+            g=self.gravity,
+            max_lean_deg=self.max_lean_deg,
+            friction=self.friction,
+            stop_on_strike=self.stop_on_strike,
+        )
         kw.update(overrides)
         return simulate_rolling(self.body, self.stance, self.initial_state(), **kw)
 
@@ -219,7 +246,12 @@ def _parse_body(r: FieldReader, feet: dict, stance: str) -> tuple[RigidBody, str
     name = r.string("name", "body")
     if r.has("robot"):
         from .inertia import decompose_inertia
-        from .robots import load_robot, locked_inertia_eq2, robot_names, torso_and_stance_leg_inertia
+        from .robots import (
+            load_robot,
+            locked_inertia_eq2,
+            robot_names,
+            torso_and_stance_leg_inertia,
+        )
 
         robot = r.string("robot", choices=robot_names())
         posture = r.string("posture", "neutral")
@@ -253,8 +285,9 @@ def _parse_foot(r: FieldReader, name: str) -> EllipsoidFoot:
     return r.wrap("semi_axes", lambda: EllipsoidFoot(semi, center, orient, tilt, name))
 
 
-def parse_rolling_case(data: dict, source: str = "<case>", *,
-                       extra_sections: tuple[str, ...] = VALIDATION_SECTIONS) -> RollingCase:
+def parse_rolling_case(
+    data: dict, source: str = "<case>", *, extra_sections: tuple[str, ...] = VALIDATION_SECTIONS
+) -> RollingCase:
     """Build a :class:`RollingCase` from a parsed TOML table. ``extra_sections`` are top-level
     tables other layers own (by default :data:`VALIDATION_SECTIONS`); they are returned untouched
     in ``case.extra``."""
@@ -279,7 +312,9 @@ def parse_rolling_case(data: dict, source: str = "<case>", *,
         position = init.array("position", (3,))
     if init.has("contact") or position is None:
         c = init.raw("contact")
-        contact = init.array("contact", (len(c),) if isinstance(c, list) and len(c) in (2, 3) else (2,))
+        contact = init.array(
+            "contact", (len(c),) if isinstance(c, list) and len(c) in (2, 3) else (2,)
+        )
     init.finish()
     run = top.sub("run")
     spin = run.string("spin", "free", choices=SPIN_MODES)
@@ -299,8 +334,20 @@ def parse_rolling_case(data: dict, source: str = "<case>", *,
         if top.has(sec):
             extra[sec] = top.raw(sec)
     top.finish()
-    case = RollingCase(name, description, body, stance, orientation, w, contact, position, spin,
-                       body_source=body_source, extra=extra, **kw)
+    case = RollingCase(
+        name,
+        description,
+        body,
+        stance,
+        orientation,
+        w,
+        contact,
+        position,
+        spin,
+        body_source=body_source,
+        extra=extra,
+        **kw,
+    )
     # Build the initial state now so that a penetrating / floating / spinning start is reported
     # as a case error naming the [initial] table.
     init.wrap("orientation", case.initial_state)

@@ -114,7 +114,9 @@ def base_state_from_mujoco(qpos7, qvel6) -> tuple[np.ndarray, np.ndarray]:
 
 
 def base_state_to_mujoco(H_b0, T_b0_b) -> tuple[np.ndarray, np.ndarray]:
-    """``(H_b0, T_b0_b)`` -> MuJoCo free joint ``(qpos7, qvel6)``; inverse of :func:`base_state_from_mujoco`."""
+    """``(H_b0, T_b0_b)`` -> MuJoCo free joint ``(qpos7, qvel6)``.
+
+    The inverse of :func:`base_state_from_mujoco`."""
     H = np.asarray(H_b0, dtype=float)
     T = _vec(T_b0_b, 6, "T_b0_b")
     R = H[:3, :3]

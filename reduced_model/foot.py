@@ -100,12 +100,16 @@ class EllipsoidFoot(FootSurface):
     def __post_init__(self):
         a = np.asarray(self.semi_axes, dtype=float)
         if a.shape != (3,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"semi_axes must be 3 finite numbers, got {np.asarray(self.semi_axes).tolist()}")
+            raise ValueError(
+                f"semi_axes must be 3 finite numbers, got {np.asarray(self.semi_axes).tolist()}"
+            )
         if np.any(a <= 0):
             raise ValueError(f"semi_axes must all be > 0 (metres), got {a.tolist()}")
         c = np.asarray(self.center, dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise ValueError(f"foot center must be a finite 3-vector, got {np.asarray(self.center).tolist()}")
+            raise ValueError(
+                f"foot center must be a finite 3-vector, got {np.asarray(self.center).tolist()}"
+            )
         if not 0.0 < self.max_tilt_deg < 90.0:
             raise ValueError(f"max_tilt_deg must lie in (0, 90) degrees, got {self.max_tilt_deg}")
         object.__setattr__(self, "semi_axes", a)

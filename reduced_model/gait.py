@@ -97,11 +97,22 @@ def gait_geometry(contacts, w_plus, *, feet=None, heading=None) -> pd.DataFrame:
     for k in range(K - 1):
         v29 = walking_direction_eq29(W[k], W[k + 1])
         v30 = walking_direction_eq30(W[k], W[k + 1], k_is_right=feet[k] == "right")
-        rows.append({"step": k, "foot": feet[k], "v29_x": v29[0], "v29_y": v29[1], "v30_x": v30[0], "v30_y": v30[1],
-                     "heading29_deg": np.degrees(np.arctan2(v29[1], v29[0])),
-                     "heading30_deg": np.degrees(np.arctan2(v30[1], v30[0])),
-                     "angle_29_30_deg": np.degrees(np.arccos(np.clip(v29 @ v30, -1, 1))),
-                     "p_x_m": p[k, 0], "p_y_m": p[k, 1], "axis_gap_m": gap[k]})
+        rows.append(
+            {
+                "step": k,
+                "foot": feet[k],
+                "v29_x": v29[0],
+                "v29_y": v29[1],
+                "v30_x": v30[0],
+                "v30_y": v30[1],
+                "heading29_deg": np.degrees(np.arctan2(v29[1], v29[0])),
+                "heading30_deg": np.degrees(np.arctan2(v30[1], v30[0])),
+                "angle_29_30_deg": np.degrees(np.arccos(np.clip(v29 @ v30, -1, 1))),
+                "p_x_m": p[k, 0],
+                "p_y_m": p[k, 1],
+                "axis_gap_m": gap[k],
+            }
+        )
     df = pd.DataFrame(rows)
     pb = np.full((len(df), 2), np.nan)
     pb[1:] = 0.5 * (p[1:] + p[:-1])

@@ -28,8 +28,13 @@ from .rolling import (
 )
 from .spatial import hat
 
-__all__ = ["ImpactRecord", "HybridResult", "strike_constraint", "foot_switch_impact",
-           "simulate_hybrid"]
+__all__ = [
+    "ImpactRecord",
+    "HybridResult",
+    "strike_constraint",
+    "foot_switch_impact",
+    "simulate_hybrid",
+]
 
 
 @dataclass(frozen=True)
@@ -59,17 +64,29 @@ class ImpactRecord:
 
     def as_row(self) -> dict:
         return {
-            "impact": self.index, "t_s": self.t, "from_foot": self.from_foot, "to_foot": self.to_foot,
-            "kinetic_before_J": self.kinetic_before_J, "kinetic_after_J": self.kinetic_after_J,
-            "energy_lost_J": self.energy_lost_J, "potential_J": self.potential_J,
+            "impact": self.index,
+            "t_s": self.t,
+            "from_foot": self.from_foot,
+            "to_foot": self.to_foot,
+            "kinetic_before_J": self.kinetic_before_J,
+            "kinetic_after_J": self.kinetic_after_J,
+            "energy_lost_J": self.energy_lost_J,
+            "potential_J": self.potential_J,
             "energy_after_J": self.kinetic_after_J + self.potential_J,
             "impulse_n_Ns": float(self.impulse_world_Ns[2]),
             "impulse_t_Ns": float(np.linalg.norm(self.impulse_world_Ns[:2])),
-            "friction_ratio": self.friction_ratio, "admissible": self.admissible,
+            "friction_ratio": self.friction_ratio,
+            "admissible": self.admissible,
             "old_foot_separating_m_s": self.old_foot_separating_m_s,
-            "contact_x_m": float(self.contact_floor_m[0]), "contact_y_m": float(self.contact_floor_m[1]),
-            **{f"w_plus_{c}_rad_s": float(v) for c, v in zip("xyz", self.w_plus_world, strict=True)},
-            **{f"w_minus_{c}_rad_s": float(v) for c, v in zip("xyz", self.w_minus_world, strict=True)},
+            "contact_x_m": float(self.contact_floor_m[0]),
+            "contact_y_m": float(self.contact_floor_m[1]),
+            **{
+                f"w_plus_{c}_rad_s": float(v) for c, v in zip("xyz", self.w_plus_world, strict=True)
+            },
+            **{
+                f"w_minus_{c}_rad_s": float(v)
+                for c, v in zip("xyz", self.w_minus_world, strict=True)
+            },
         }
 
 
@@ -84,9 +101,18 @@ def strike_constraint(R_b0: np.ndarray, r_b: np.ndarray, spin: str = "free") -> 
     return A
 
 
-def foot_switch_impact(body: RigidBody, y_minus: np.ndarray, from_foot: str, to_foot: str, *,
-                       spin: str = "free", g: float = GRAVITY, restitution: float = 0.0,
-                       index: int = 0, t: float = 0.0) -> tuple[ImpactRecord, np.ndarray]:
+def foot_switch_impact(
+    body: RigidBody,
+    y_minus: np.ndarray,
+    from_foot: str,
+    to_foot: str,
+    *,
+    spin: str = "free",
+    g: float = GRAVITY,
+    restitution: float = 0.0,
+    index: int = 0,
+    t: float = 0.0,
+) -> tuple[ImpactRecord, np.ndarray]:
     """Eq. (27) on the locked inertia at a strike of ``to_foot``; returns the record and the state
     that rolls on ``to_foot`` afterwards."""
     k = n_rolling_dofs(spin)
@@ -96,8 +122,9 @@ def foot_switch_impact(body: RigidBody, y_minus: np.ndarray, from_foot: str, to_
     T_minus = terms.T[0]
     r_new = body.foot(to_foot).contact_point(R)
     A = strike_constraint(R, r_new, spin)
-    res = locked_impact(I, A, T_minus, restitution=restitution,
-                        contacts=[ContactRows(normal=2, tangential=(0, 1))])
+    res = locked_impact(
+        I, A, T_minus, restitution=restitution, contacts=[ContactRows(normal=2, tangential=(0, 1))]
+    )
     T_plus = res.T_plus
     r_old = terms.r_1[0]
     v_old = R @ (T_plus[3:] + np.cross(T_plus[:3], r_old))
@@ -106,12 +133,22 @@ def foot_switch_impact(body: RigidBody, y_minus: np.ndarray, from_foot: str, to_
     w_minus = R @ T_minus[:3]
     contact = (p + R @ r_new)[:2]
     rec = ImpactRecord(
-        index=index, t=t, from_foot=from_foot, to_foot=to_foot, T_minus=T_minus, T_plus=T_plus,
-        kinetic_before_J=res.energy_before, kinetic_after_J=res.energy_after,
+        index=index,
+        t=t,
+        from_foot=from_foot,
+        to_foot=to_foot,
+        T_minus=T_minus,
+        T_plus=T_plus,
+        kinetic_before_J=res.energy_before,
+        kinetic_after_J=res.energy_after,
         potential_J=body.mass * g * float((p + R @ body.com)[2]),
-        impulse_world_Ns=res.impulse[:3], friction_ratio=float(res.friction_ratio[0]),
-        admissible=res.admissible, old_foot_separating_m_s=float(v_old[2]),
-        contact_floor_m=contact, w_plus_world=w_plus, w_minus_world=w_minus,
+        impulse_world_Ns=res.impulse[:3],
+        friction_ratio=float(res.friction_ratio[0]),
+        admissible=res.admissible,
+        old_foot_separating_m_s=float(v_old[2]),
+        contact_floor_m=contact,
+        w_plus_world=w_plus,
+        w_minus_world=w_minus,
     )
     y_plus = np.concatenate([y_minus[:7], contact, w_plus[:k]])
     return rec, y_plus
@@ -153,35 +190,61 @@ def simulate_hybrid(
     predictor that resets to measured data); by default the predicted state is used.
     """
     if len(body.feet) < 2:
-        raise ValueError(f"a hybrid (foot-switching) run needs a body with two feet; "
-                         f"{body.name!r} has {sorted(body.feet)}")
+        raise ValueError(
+            f"a hybrid (foot-switching) run needs a body with two feet; "
+            f"{body.name!r} has {sorted(body.feet)}"
+        )
     t, y, foot = 0.0, np.asarray(y0, dtype=float), stance
     phases, impacts = [], []
     reason, message = StopReason.DURATION, "reached the requested duration"
     while True:
-        wrench = None if applied_wrench is None else (
-            lambda tt, yy, f=foot: applied_wrench(tt, yy, f))
-        res = simulate_rolling(body, foot, y, spin=spin, duration=duration - t,
-                               sample_dt=sample_dt, rtol=rtol, atol=atol, g=g,
-                               applied_wrench=wrench, max_lean_deg=max_lean_deg, t0=t)
+        wrench = (
+            None if applied_wrench is None else (lambda tt, yy, f=foot: applied_wrench(tt, yy, f))
+        )
+        res = simulate_rolling(
+            body,
+            foot,
+            y,
+            spin=spin,
+            duration=duration - t,
+            sample_dt=sample_dt,
+            rtol=rtol,
+            atol=atol,
+            g=g,
+            applied_wrench=wrench,
+            max_lean_deg=max_lean_deg,
+            t0=t,
+        )
         phases.append(res)
         if not res.stop_reason.startswith(StopReason.STRIKE):
             reason, message = res.stop_reason, res.message
             break
         new_foot = res.stop_reason.split(":", 1)[1]
-        rec, y_plus = foot_switch_impact(body, res.y[-1], foot, new_foot, spin=spin, g=g,
-                                         restitution=restitution, index=len(impacts),
-                                         t=res.stop_time)
+        rec, y_plus = foot_switch_impact(
+            body,
+            res.y[-1],
+            foot,
+            new_foot,
+            spin=spin,
+            g=g,
+            restitution=restitution,
+            index=len(impacts),
+            t=res.stop_time,
+        )
         impacts.append(rec)
         if not rec.admissible:
             reason = "impact_not_admissible"
-            message = f"impact {rec.index} at t = {rec.t:.4f} s needs the floor to pull (lambda_n < 0)"
+            message = (
+                f"impact {rec.index} at t = {rec.t:.4f} s needs the floor to pull (lambda_n < 0)"
+            )
             break
         if rec.old_foot_separating_m_s <= 0.0:
             reason = "double_support"
-            message = (f"after impact {rec.index} at t = {rec.t:.4f} s the old foot {foot!r} would "
-                       f"be pushed into the floor ({rec.old_foot_separating_m_s:.3g} m/s): the double "
-                       "stance is not instantaneous (hypothesis 1)")
+            message = (
+                f"after impact {rec.index} at t = {rec.t:.4f} s the old foot {foot!r} would "
+                f"be pushed into the floor ({rec.old_foot_separating_m_s:.3g} m/s): the double "
+                "stance is not instantaneous (hypothesis 1)"
+            )
             break
         if on_impact is not None:
             y_plus = np.asarray(on_impact(rec, y_plus), dtype=float)
@@ -199,4 +262,3 @@ def simulate_hybrid(
         frames.append(tab)
     table = pd.concat(frames, ignore_index=True)
     return HybridResult(phases, impacts, reason, message, table)
-

@@ -137,7 +137,9 @@ def check_spatial_inertia(I, *, rtol: float = 1e-9) -> np.ndarray:
         raise ValueError("the coupling block of a rigid-body inertia must be m*hat(c) (skew)")
     eig = np.linalg.eigvalsh(I)
     if eig[0] <= 0:
-        raise ValueError(f"spatial inertia must be positive definite, got eigenvalues {eig.tolist()}")
+        raise ValueError(
+            f"spatial inertia must be positive definite, got eigenvalues {eig.tolist()}"
+        )
     return I
 
 

@@ -82,33 +82,84 @@ class RobotSpec:
 ROBOTS: dict[str, RobotSpec] = {
     s.name: s
     for s in (
-        RobotSpec("talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf",
-                  "left_sole_link", "right_sole_link", "PAL Robotics TALOS (reduced, 32 joints)",
-                  ("leg_left_4_joint", "leg_right_4_joint")),
-        RobotSpec("g1", "g1_description/urdf/g1_29dof_rev_1_0.urdf", None,
-                  "left_ankle_roll_link", "right_ankle_roll_link", "Unitree G1, 29 joints",
-                  ("left_knee_joint", "right_knee_joint")),
-        RobotSpec("icub", "icub_description/robots/icub_reduced.urdf",
-                  "icub_description/srdf/icub.srdf",
-                  "l_sole", "r_sole", "IIT iCub (reduced)", ("l_knee", "r_knee"), (-1.0, -1.0)),
-        RobotSpec("romeo", "romeo_description/urdf/romeo.urdf", "romeo_description/srdf/romeo.srdf",
-                  "l_sole", "r_sole", "Aldebaran Romeo", ("LKneePitch", "RKneePitch")),
-        RobotSpec("bolt", "bolt_description/robots/bolt.urdf", "bolt_description/srdf/bolt.srdf",
-                  "FL_FOOT", "FR_FOOT", "ODRI Bolt biped", ("FL_KFE", "FR_KFE"), (-1.0, -1.0)),
+        RobotSpec(
+            "talos",
+            "talos_data/robots/talos_reduced.urdf",
+            "talos_data/srdf/talos.srdf",
+            "left_sole_link",
+            "right_sole_link",
+            "PAL Robotics TALOS (reduced, 32 joints)",
+            ("leg_left_4_joint", "leg_right_4_joint"),
+        ),
+        RobotSpec(
+            "g1",
+            "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+            None,
+            "left_ankle_roll_link",
+            "right_ankle_roll_link",
+            "Unitree G1, 29 joints",
+            ("left_knee_joint", "right_knee_joint"),
+        ),
+        RobotSpec(
+            "icub",
+            "icub_description/robots/icub_reduced.urdf",
+            "icub_description/srdf/icub.srdf",
+            "l_sole",
+            "r_sole",
+            "IIT iCub (reduced)",
+            ("l_knee", "r_knee"),
+            (-1.0, -1.0),
+        ),
+        RobotSpec(
+            "romeo",
+            "romeo_description/urdf/romeo.urdf",
+            "romeo_description/srdf/romeo.srdf",
+            "l_sole",
+            "r_sole",
+            "Aldebaran Romeo",
+            ("LKneePitch", "RKneePitch"),
+        ),
+        RobotSpec(
+            "bolt",
+            "bolt_description/robots/bolt.urdf",
+            "bolt_description/srdf/bolt.srdf",
+            "FL_FOOT",
+            "FR_FOOT",
+            "ODRI Bolt biped",
+            ("FL_KFE", "FR_KFE"),
+            (-1.0, -1.0),
+        ),
         # The URDF limits the left knee to [-2.095, 0.7] rad and the right one to [0, 2.618]
         # although both bend the same way (positive angle moves the foot backwards): 0.7 rad is
         # the largest symmetric bend within both limits.
-        RobotSpec("simple_humanoid_classical",
-                  "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
-                  "simple_humanoid_description/srdf/simple_humanoid_classical.srdf",
-                  "l_ankle", "r_ankle", "Simple humanoid (classical joint naming)",
-                  ("LLEG_KNEE", "RLEG_KNEE"), (0.7, 0.7)),
-        RobotSpec("human", "human_description/robots/human.urdf", None,
-                  "left_foot", "right_foot", "Human body model", ("left_knee_Z", "right_knee_Z")),
-        RobotSpec("alexander", "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
-                  "alexander_description/srdf/alexander.srdf",
-                  "LEFT_FOOT", "RIGHT_FOOT", "Alexander (lower body only)",
-                  ("LEFT_KNEE_Y", "RIGHT_KNEE_Y")),
+        RobotSpec(
+            "simple_humanoid_classical",
+            "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
+            "simple_humanoid_description/srdf/simple_humanoid_classical.srdf",
+            "l_ankle",
+            "r_ankle",
+            "Simple humanoid (classical joint naming)",
+            ("LLEG_KNEE", "RLEG_KNEE"),
+            (0.7, 0.7),
+        ),
+        RobotSpec(
+            "human",
+            "human_description/robots/human.urdf",
+            None,
+            "left_foot",
+            "right_foot",
+            "Human body model",
+            ("left_knee_Z", "right_knee_Z"),
+        ),
+        RobotSpec(
+            "alexander",
+            "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
+            "alexander_description/srdf/alexander.srdf",
+            "LEFT_FOOT",
+            "RIGHT_FOOT",
+            "Alexander (lower body only)",
+            ("LEFT_KNEE_Y", "RIGHT_KNEE_Y"),
+        ),
     )
 }
 
@@ -362,9 +413,7 @@ def _joint_poses(robot: Robot, q: np.ndarray) -> list[np.ndarray]:
 @functools.cache
 def _body_inertias(name: str) -> tuple[np.ndarray, ...]:
     model = load_robot(name).model
-    return tuple(
-        inertia_from_pinocchio(model.inertias[i].matrix()) for i in range(model.njoints)
-    )
+    return tuple(inertia_from_pinocchio(model.inertias[i].matrix()) for i in range(model.njoints))
 
 
 def body_inertias(robot: Robot | str) -> tuple[np.ndarray, ...]:
@@ -561,9 +610,7 @@ _REFERENCE_FRAMES = {
 }
 
 
-def frame_jacobian_paper(
-    robot: Robot | str, q, frame: str, reference: str = "local"
-) -> np.ndarray:
+def frame_jacobian_paper(robot: Robot | str, q, frame: str, reference: str = "local") -> np.ndarray:
     """6 x (6 + n) Jacobian with ``T_f = J Tbar``: the twist of model frame ``frame`` relative to
     the world, in (angular, linear) order, from the paper's generalized velocity ``Tbar``.
 

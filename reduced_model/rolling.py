@@ -148,9 +148,7 @@ def rolling_terms(
     r_1dot = contact_point_velocity(S, g_1, w_b)
     A = X[..., :3, :]
     Adot = -B.matmul(B.hat(w_b), A)
-    Xdot = np.concatenate(
-        [Adot, B.matmul(B.hat(r_1dot), A) + B.matmul(B.hat(r_1), Adot)], axis=-2
-    )
+    Xdot = np.concatenate([Adot, B.matmul(B.hat(r_1dot), A) + B.matmul(B.hat(r_1), Adot)], axis=-2)
     IX = B.matmul(inertia, X)
     XT = B.transpose(X)
     Ibar = B.matmul(XT, IX)
@@ -234,10 +232,14 @@ def initial_state(
     elif o.shape == (3, 3):
         Rm = o
     else:
-        raise ValueError(f"initial orientation must be a quaternion (w, x, y, z), got shape {o.shape}")
+        raise ValueError(
+            f"initial orientation must be a quaternion (w, x, y, z), got shape {o.shape}"
+        )
     w = np.asarray(angular_velocity, dtype=float)
     if w.shape != (3,) or not np.all(np.isfinite(w)):
-        raise ValueError(f"initial angular_velocity must be a finite 3-vector (rad/s, world), got {w.tolist()}")
+        raise ValueError(
+            f"initial angular_velocity must be a finite 3-vector (rad/s, world), got {w.tolist()}"
+        )
     if k == 2 and abs(w[2]) > 1e-12:
         raise ValueError(
             f"spin mode 'no_spin' forbids rotation about the floor normal, but the initial "
@@ -256,7 +258,9 @@ def initial_state(
                 )
             c = c[:2]
         if c.shape != (2,):
-            raise ValueError(f"initial contact must be (x, y) or (x, y, 0), got {np.asarray(contact).tolist()}")
+            raise ValueError(
+                f"initial contact must be (x, y) or (x, y, 0), got {np.asarray(contact).tolist()}"
+            )
         p = np.array([c[0], c[1], 0.0]) - Rm @ r_1
     else:
         p = np.asarray(position, dtype=float)
@@ -307,7 +311,9 @@ class RollingResult:
             "stop_time_s": float(self.stop_time),
             "message": self.message,
             "final_contact_floor_m": self.final_contact.tolist(),
-            "final_contact_foot_m": tab[["contact_foot_x_m", "contact_foot_y_m", "contact_foot_z_m"]]
+            "final_contact_foot_m": tab[
+                ["contact_foot_x_m", "contact_foot_y_m", "contact_foot_z_m"]
+            ]
             .to_numpy()[-1]
             .tolist(),
             "energy_initial_J": float(E[0]),
@@ -339,22 +345,37 @@ def _state_table(body: RigidBody, stance: str, k: int, t, Y, g, W_applied_fn) ->
     f_world = B.matvec(R, Wc[:, 3:])
     fn = f_world[:, 2]
     ft = np.linalg.norm(f_world[:, :2], axis=1)
-    slip = np.linalg.norm(
-        B.matvec(R, terms.T[:, 3:] + B.cross(terms.T[:, :3], terms.r_1)), axis=1
-    )
+    slip = np.linalg.norm(B.matvec(R, terms.T[:, 3:] + B.cross(terms.T[:, :3], terms.r_1)), axis=1)
     cols = {
         "t_s": t,
-        "q_w": Y[:, 0], "q_x": Y[:, 1], "q_y": Y[:, 2], "q_z": Y[:, 3],
-        "p_x_m": p[:, 0], "p_y_m": p[:, 1], "p_z_m": p[:, 2],
-        "w_x_rad_s": w_world[:, 0], "w_y_rad_s": w_world[:, 1], "w_z_rad_s": w_world[:, 2],
-        "v_b_x_m_s": terms.T[:, 3], "v_b_y_m_s": terms.T[:, 4], "v_b_z_m_s": terms.T[:, 5],
-        "com_x_m": com_w[:, 0], "com_y_m": com_w[:, 1], "com_z_m": com_w[:, 2],
-        "contact_foot_x_m": terms.r_1[:, 0], "contact_foot_y_m": terms.r_1[:, 1],
+        "q_w": Y[:, 0],
+        "q_x": Y[:, 1],
+        "q_y": Y[:, 2],
+        "q_z": Y[:, 3],
+        "p_x_m": p[:, 0],
+        "p_y_m": p[:, 1],
+        "p_z_m": p[:, 2],
+        "w_x_rad_s": w_world[:, 0],
+        "w_y_rad_s": w_world[:, 1],
+        "w_z_rad_s": w_world[:, 2],
+        "v_b_x_m_s": terms.T[:, 3],
+        "v_b_y_m_s": terms.T[:, 4],
+        "v_b_z_m_s": terms.T[:, 5],
+        "com_x_m": com_w[:, 0],
+        "com_y_m": com_w[:, 1],
+        "com_z_m": com_w[:, 2],
+        "contact_foot_x_m": terms.r_1[:, 0],
+        "contact_foot_y_m": terms.r_1[:, 1],
         "contact_foot_z_m": terms.r_1[:, 2],
-        "contact_floor_x_m": r0_geo[:, 0], "contact_floor_y_m": r0_geo[:, 1],
-        "trail_int_x_m": Y[:, 7], "trail_int_y_m": Y[:, 8],
-        "kinetic_J": KE, "potential_J": PE, "energy_J": KE + PE,
-        "normal_force_N": fn, "tangential_force_N": ft,
+        "contact_floor_x_m": r0_geo[:, 0],
+        "contact_floor_y_m": r0_geo[:, 1],
+        "trail_int_x_m": Y[:, 7],
+        "trail_int_y_m": Y[:, 8],
+        "kinetic_J": KE,
+        "potential_J": PE,
+        "energy_J": KE + PE,
+        "normal_force_N": fn,
+        "tangential_force_N": ft,
         "friction_ratio": np.where(fn > 0, ft / np.maximum(fn, 1e-300), np.inf),
         "height_residual_m": r0_geo[:, 2],
         "slip_speed_m_s": slip,
@@ -452,8 +473,11 @@ def simulate_rolling(
         return float(friction * f[2] - np.linalg.norm(f[:2]))
 
     events, names = [], []
-    for fn, name in ((ev_surface, StopReason.LEFT_SURFACE), (ev_lean, StopReason.TIP_OVER),
-                     (ev_lift, StopReason.LIFT_OFF)):
+    for fn, name in (
+        (ev_surface, StopReason.LEFT_SURFACE),
+        (ev_lean, StopReason.TIP_OVER),
+        (ev_lift, StopReason.LIFT_OFF),
+    ):
         fn.terminal, fn.direction = True, -1
         events.append(fn)
         names.append(name)
@@ -462,9 +486,11 @@ def simulate_rolling(
         events.append(ev_friction)
         names.append(StopReason.FRICTION)
     for nm, other in zip(strike_feet, others, strict=True):
+
         def ev_strike(t, y, other=other):
             R = quat_to_matrix(quat_normalize(y[Q]))
             return float(y[6] + R[2] @ other.contact_point(R))
+
         ev_strike.terminal, ev_strike.direction = stop_on_strike, -1
         events.append(ev_strike)
         names.append(f"{StopReason.STRIKE}:{nm}")
@@ -474,7 +500,9 @@ def simulate_rolling(
         # A foot that has just been left after an impact starts on the floor (height ~0, rising).
         slack = strike_tol if name.startswith(StopReason.STRIKE) else 0.0
         if v0 < -slack:
-            raise ValueError(f"initial state already violates the condition '{name}' (value {v0:.3g})")
+            raise ValueError(
+                f"initial state already violates the condition '{name}' (value {v0:.3g})"
+            )
 
     t_end = t0 + duration
     reason, message = StopReason.DURATION, "reached the requested duration"
@@ -488,8 +516,17 @@ def simulate_rolling(
         return 1.0
 
     def integrate(t_stop_at):
-        return solve_ivp(rhs, (t0, t_stop_at), y0, method="DOP853", rtol=rtol, atol=atol,
-                         dense_output=True, events=[*events, ev_track], max_step=max_step)
+        return solve_ivp(
+            rhs,
+            (t0, t_stop_at),
+            y0,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            dense_output=True,
+            events=[*events, ev_track],
+            max_step=max_step,
+        )
 
     try:
         sol = integrate(t_end)
@@ -497,13 +534,16 @@ def simulate_rolling(
         t_bad = float(exc.args[0])
         t_ok = accepted["t"]
         if t_ok <= t0:
-            raise RuntimeError(f"rolling state became non-finite at t = {t_bad} s, before the "
-                               "first accepted step") from None
+            raise RuntimeError(
+                f"rolling state became non-finite at t = {t_bad} s, before the first accepted step"
+            ) from None
         sol = integrate(t_ok)  # deterministic: the same accepted steps, now ending before t_bad
         sol.status = 2
         reason = StopReason.NON_FINITE
-        message = (f"the state became non-finite at t = {t_bad:.6f} s; trajectory kept up to the "
-                   f"last accepted step, t = {t_ok:.6f} s")
+        message = (
+            f"the state became non-finite at t = {t_bad:.6f} s; trajectory kept up to the "
+            f"last accepted step, t = {t_ok:.6f} s"
+        )
     if sol.status == -1:
         reason, message = StopReason.SOLVER, sol.message
     t_stop = float(sol.t[-1])

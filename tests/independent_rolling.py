@@ -31,11 +31,13 @@ def skew(v):
 
 def qmat(q):
     w, x, y, z = q / np.sqrt(q @ q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def support_point(R, semi_axes, center, R_f):
@@ -102,17 +104,26 @@ class NewtonEulerRolling:
         _, alpha, _, _ = self.accelerations(R, w)
         wq = np.concatenate([[0.0], w])
         # world-frame angular velocity: qdot = 1/2 (0, w) * q
-        qdot = 0.5 * np.array([
-            wq[0] * q[0] - wq[1] * q[1] - wq[2] * q[2] - wq[3] * q[3],
-            wq[0] * q[1] + wq[1] * q[0] + wq[2] * q[3] - wq[3] * q[2],
-            wq[0] * q[2] - wq[1] * q[3] + wq[2] * q[0] + wq[3] * q[1],
-            wq[0] * q[3] + wq[1] * q[2] - wq[2] * q[1] + wq[3] * q[0],
-        ])
+        qdot = 0.5 * np.array(
+            [
+                wq[0] * q[0] - wq[1] * q[1] - wq[2] * q[2] - wq[3] * q[3],
+                wq[0] * q[1] + wq[1] * q[0] + wq[2] * q[3] - wq[3] * q[2],
+                wq[0] * q[2] - wq[1] * q[3] + wq[2] * q[0] + wq[3] * q[1],
+                wq[0] * q[3] + wq[1] * q[2] - wq[2] * q[1] + wq[3] * q[0],
+            ]
+        )
         return np.concatenate([qdot, v_c, alpha])
 
     def simulate(self, q0, com0, w0, t_eval, rtol=1e-12, atol=1e-13):
         y0 = np.concatenate([q0, com0, w0])
-        sol = solve_ivp(self.rhs, (t_eval[0], t_eval[-1]), y0, method="DOP853",
-                        rtol=rtol, atol=atol, t_eval=t_eval)
+        sol = solve_ivp(
+            self.rhs,
+            (t_eval[0], t_eval[-1]),
+            y0,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            t_eval=t_eval,
+        )
         assert sol.success, sol.message
         return sol.y.T

@@ -50,8 +50,10 @@ _f = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 vec3 = arrays(np.float64, 3, elements=_f)
 vec6 = arrays(np.float64, 6, elements=_f)
 poses = st.tuples(vec3, vec3).map(lambda rp: homogeneous(so3_exp(rp[0]), rp[1]))
-unit_quats = arrays(np.float64, 4, elements=_f).filter(lambda q: np.linalg.norm(q) > 1e-3).map(
-    lambda q: q / np.linalg.norm(q)
+unit_quats = (
+    arrays(np.float64, 4, elements=_f)
+    .filter(lambda q: np.linalg.norm(q) > 1e-3)
+    .map(lambda q: q / np.linalg.norm(q))
 )
 SETTINGS = settings(max_examples=50, deadline=None)
 
@@ -91,8 +93,10 @@ def test_quaternion_order_converters_are_inverse(q):
 @SETTINGS
 @given(poses, vec6)
 def test_base_state_round_trips(H, T):
-    for to, back in ((base_state_to_pinocchio, base_state_from_pinocchio),
-                     (base_state_to_mujoco, base_state_from_mujoco)):
+    for to, back in (
+        (base_state_to_pinocchio, base_state_from_pinocchio),
+        (base_state_to_mujoco, base_state_from_mujoco),
+    ):
         H2, T2 = back(*to(H, T))
         assert_close(H2, H, atol=1e-12)
         assert_close(T2, T, atol=1e-12)
@@ -146,8 +150,13 @@ def test_ad_and_its_dual_match_pinocchio_cross_products(T1, T2):
 def random_body(rng) -> tuple[float, np.ndarray, np.ndarray]:
     mass = rng.uniform(0.5, 20)
     dims = rng.uniform(0.1, 1.0, 3)
-    moments = mass / 12 * np.array([dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2,
-                                    dims[0] ** 2 + dims[1] ** 2])
+    moments = (
+        mass
+        / 12
+        * np.array(
+            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
+        )
+    )
     Q = so3_exp(rng.normal(size=3))
     return mass, rng.normal(size=3) * 0.3, Q @ np.diag(moments) @ Q.T
 

@@ -30,8 +30,9 @@ def test_planar_rocking_impact_matches_housner():
     with r_GB = r_G - r_B and r_GA = r_G - r_A. A frontal-plane rock of a body that is symmetric
     about its y-z plane is planar, so the 3D Eq. 27 must give exactly this ratio."""
     body = rocking_body()
-    y0 = initial_state(body, "right", quat_from_axis_angle([1, 0, 0], 0.02), [-0.3, 0, 0],
-                       contact=[0, -0.1])
+    y0 = initial_state(
+        body, "right", quat_from_axis_angle([1, 0, 0], 0.02), [-0.3, 0, 0], contact=[0, -0.1]
+    )
     h = simulate_hybrid(body, "right", y0, duration=3.0, max_impacts=4, rtol=1e-12, atol=1e-14)
     assert len(h.impacts) == 4
     for rec, before in zip(h.impacts, h.phases, strict=False):
@@ -51,8 +52,13 @@ def test_planar_rocking_impact_matches_housner():
 
 def test_rocking_energy_decays_and_is_conserved_between_impacts():
     body = rocking_body()
-    y0 = initial_state(body, "right", quat_from_axis_angle([1, 0.1, 0], 0.02), [-0.3, 0.05, 0.02],
-                       contact=[0, -0.1])
+    y0 = initial_state(
+        body,
+        "right",
+        quat_from_axis_angle([1, 0.1, 0], 0.02),
+        [-0.3, 0.05, 0.02],
+        contact=[0, -0.1],
+    )
     h = simulate_hybrid(body, "right", y0, duration=6.0, max_impacts=12)
     imp = h.impact_table()
     assert len(imp) >= 10
@@ -69,8 +75,9 @@ def test_rocking_energy_decays_and_is_conserved_between_impacts():
 def test_double_support_is_reported():
     """A body with a very low CoM sits down on both feet: the run stops saying so."""
     body = rocking_body(com=(0.0, 0.0, 0.05), J=(0.3, 0.3, 0.3))
-    y0 = initial_state(body, "right", quat_from_axis_angle([1, 0, 0], 0.005), [-0.05, 0, 0],
-                       contact=[0, -0.1])
+    y0 = initial_state(
+        body, "right", quat_from_axis_angle([1, 0, 0], 0.005), [-0.05, 0, 0], contact=[0, -0.1]
+    )
     h = simulate_hybrid(body, "right", y0, duration=3.0, max_lean_deg=89.0)
     assert h.stop_reason in ("double_support", "max_impacts", "duration")
     if h.stop_reason == "double_support":

@@ -223,8 +223,9 @@ def test_falling_horizontal_rod_hits_the_ground_with_one_end():
     m v L/2 = (m L^2 / 3) w  =>  w_+ = 3 v / (2 L), CoM speed 3 v / 4, impulse m v / 4, kinetic
     energy kept 3/4 (classic textbook result, e.g. the rod striking a ledge)."""
     m, L, v = 2.0, 1.2, 1.5
-    res = impact(rod_inertia(m, L), point_contact_rows([-L / 2, 0, 0]), [0, 0, 0, 0, 0, -v],
-                 contacts=GROUND)
+    res = impact(
+        rod_inertia(m, L), point_contact_rows([-L / 2, 0, 0]), [0, 0, 0, 0, 0, -v], contacts=GROUND
+    )
     np.testing.assert_allclose(res.T_plus, [0, 3 * v / (2 * L), 0, 0, 0, -3 * v / 4], atol=1e-12)
     np.testing.assert_allclose(res.impulse, [0, 0, m * v / 4], atol=1e-12)
     assert np.isclose(res.energy_after / res.energy_before, 0.75, rtol=1e-12)
@@ -247,8 +248,9 @@ def test_tilted_rod_hits_the_ground_without_slipping(theta_deg):
     res = impact(I_world, point_contact_rows(r_end), [0, 0, 0, 0, 0, -v], contacts=GROUND)
     w = 3 * v * c / (2 * L)
     np.testing.assert_allclose(res.T_plus[:3], [0, w, 0], atol=1e-12)
-    np.testing.assert_allclose(res.impulse, m * v * np.array([0.75 * c * s, 0, 1 - 0.75 * c * c]),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        res.impulse, m * v * np.array([0.75 * c * s, 0, 1 - 0.75 * c * c]), atol=1e-12
+    )
     assert res.admissible
     assert np.isclose(res.friction_ratio[0], 3 * s * c / (1 + 3 * s * s), rtol=1e-12)
     assert res.needs_friction(res.friction_ratio[0] + 1e-9)
@@ -263,8 +265,12 @@ def test_spinning_sphere_lands_and_rolls(spin):
     billiard-ball result of Coriolis, 1835). lambda_n = m v_z, lambda_t = m (v_x+ - v_x)."""
     m, R, vx, vz = 0.17, 0.028, 1.3, 0.4
     J = 0.4 * m * R * R
-    res = impact(principal_inertia(m, [J, J, J]), point_contact_rows([0, 0, -R]),
-                 [0, spin, 0, vx, 0, -vz], contacts=GROUND)
+    res = impact(
+        principal_inertia(m, [J, J, J]),
+        point_contact_rows([0, 0, -R]),
+        [0, spin, 0, vx, 0, -vz],
+        contacts=GROUND,
+    )
     vx_plus = (5 * vx + 2 * R * spin) / 7
     np.testing.assert_allclose(res.T_plus, [0, vx_plus / R, 0, vx_plus, 0, 0], atol=1e-12)
     assert np.isclose(res.friction_ratio[0], abs(vx_plus - vx) / vz, rtol=1e-12)
@@ -284,8 +290,9 @@ def test_simplest_walker_heel_strike(alpha_deg):
     new_leg = np.array([-np.sin(a), np.cos(a)])  # from new foot to hip
     v_minus = leg * thdot * np.array([old_leg[1], -old_leg[0]])  # perpendicular to the old leg
     res = impact(m * np.eye(2), new_leg[None, :], v_minus)
-    assert np.isclose(np.linalg.norm(res.T_plus) / np.linalg.norm(v_minus), np.cos(2 * a),
-                      rtol=1e-12)
+    assert np.isclose(
+        np.linalg.norm(res.T_plus) / np.linalg.norm(v_minus), np.cos(2 * a), rtol=1e-12
+    )
     assert abs(res.T_plus @ new_leg) < 1e-14
     assert np.isclose(res.energy_after / res.energy_before, np.cos(2 * a) ** 2, rtol=1e-12)
 
@@ -294,8 +301,13 @@ def test_restitution_one_bounces_a_frictionless_ball_and_conserves_energy():
     m, R = 1.0, 0.1
     J = 0.4 * m * R * R
     T = np.array([0.2, -0.5, 0.1, 0.7, -0.3, -2.0])
-    res = impact(principal_inertia(m, [J, J, J]), point_contact_rows([0, 0, -R])[2:], T,
-                 restitution=1.0, contacts=[ContactRows(0)])
+    res = impact(
+        principal_inertia(m, [J, J, J]),
+        point_contact_rows([0, 0, -R])[2:],
+        T,
+        restitution=1.0,
+        contacts=[ContactRows(0)],
+    )
     np.testing.assert_allclose(res.T_plus, [*T[:5], 2.0], atol=1e-12)
     assert abs(res.energy_lost) < 1e-12
 
@@ -304,8 +316,12 @@ def test_a_separating_contact_needs_a_pull_and_is_flagged():
     """A plastic contact imposed on a body already moving away needs lambda_n < 0: flagged."""
     m, R = 1.0, 0.1
     J = 0.4 * m * R * R
-    res = impact(principal_inertia(m, [J, J, J]), point_contact_rows([0, 0, -R]),
-                 [0, 0, 0, 0.1, 0, 0.5], contacts=GROUND)
+    res = impact(
+        principal_inertia(m, [J, J, J]),
+        point_contact_rows([0, 0, -R]),
+        [0, 0, 0, 0.1, 0, 0.5],
+        contacts=GROUND,
+    )
     assert res.normal_impulse[0] < 0 and not res.admissible
     assert not res.needs_friction(10.0)
 
@@ -331,17 +347,24 @@ def talos_states():
         Tbar[3:6] += [0.2, 0.0, -0.8]  # falling onto the foot
         out.append((posture, q, Tbar))
     v = rng.uniform(-0.5, 0.5, robot.nv)
-    out.append(("random", pin.integrate(robot.model, robot.posture("half-sitting"), v),
-                rng.normal(size=robot.nv)))
+    out.append(
+        (
+            "random",
+            pin.integrate(robot.model, robot.posture("half-sitting"), v),
+            rng.normal(size=robot.nv),
+        )
+    )
     return out
 
 
 @pytest.mark.parametrize("kind", ["3d", "6d"])
 @pytest.mark.parametrize("reference", ["local", "local_world_aligned"])
-@pytest.mark.parametrize(("posture", "q", "Tbar"), talos_states(),
-                         ids=lambda x: x if isinstance(x, str) else "")
-def test_eq17_matches_pinocchio_impulse_dynamics_on_talos(kind, reference, posture, q, Tbar,
-                                                          rtol=PIN_RTOL):
+@pytest.mark.parametrize(
+    ("posture", "q", "Tbar"), talos_states(), ids=lambda x: x if isinstance(x, str) else ""
+)
+def test_eq17_matches_pinocchio_impulse_dynamics_on_talos(
+    kind, reference, posture, q, Tbar, rtol=PIN_RTOL
+):
     robot = load_robot("talos")
     model = robot.model
     K = pinocchio_velocity_map(robot.n_joints)  # v_pin = K Tbar; K is its own inverse
@@ -350,17 +373,21 @@ def test_eq17_matches_pinocchio_impulse_dynamics_on_talos(kind, reference, postu
     fid = robot.frame_id(SOLE)
     frame = model.frames[fid]
     ctype = {"3d": pin.ContactType.CONTACT_3D, "6d": pin.ContactType.CONTACT_6D}[kind]
-    rf = {"local": pin.ReferenceFrame.LOCAL,
-          "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED}[reference]
-    cm = pin.RigidConstraintModel(ctype, model, frame.parentJoint, frame.placement, 0,
-                                  pin.SE3(frame_pose(robot, q, SOLE)), rf)
+    rf = {
+        "local": pin.ReferenceFrame.LOCAL,
+        "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+    }[reference]
+    cm = pin.RigidConstraintModel(
+        ctype, model, frame.parentJoint, frame.placement, 0, pin.SE3(frame_pose(robot, q, SOLE)), rf
+    )
     models = pin.StdVec_RigidConstraintModel()
     models.append(cm)
     datas = pin.StdVec_RigidConstraintData()
     datas.append(cm.createData())
     pin.initConstraintDynamics(model, data, models, datas)
-    v_plus_pin = pin.impulseDynamics(model, data, q, K @ Tbar, models, datas, 0.0,
-                                     pin.ProximalSettings(1e-14, 0.0, 1)).copy()
+    v_plus_pin = pin.impulseDynamics(
+        model, data, q, K @ Tbar, models, datas, 0.0, pin.ProximalSettings(1e-14, 0.0, 1)
+    ).copy()
     lam_pin = np.array(data.impulse_c)
     # Ours, in the paper's ordering: A from the frame Jacobian in the matching reference frame.
     M = mass_matrix_paper(robot, q)

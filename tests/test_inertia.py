@@ -38,8 +38,13 @@ def random_body(rng):
     """A random physical body: box-like principal moments, random axes and centre of mass."""
     mass = rng.uniform(0.2, 50.0)
     dims = rng.uniform(0.05, 1.0, 3)
-    moments = mass / 12 * np.array([dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2,
-                                    dims[0] ** 2 + dims[1] ** 2])
+    moments = (
+        mass
+        / 12
+        * np.array(
+            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
+        )
+    )
     Q = so3_exp(rng.normal(size=3))
     return mass, rng.normal(size=3) * 0.5, Q @ np.diag(moments) @ Q.T
 
@@ -68,8 +73,10 @@ def test_uniform_cylinder_eq1():
     (any table of moments of inertia); also pinocchio's ``Inertia.FromCylinder``."""
     m, r, h = 2.0, 0.1, 0.5
     moments = np.array([m * (3 * r * r + h * h) / 12] * 2 + [m * r * r / 2])
-    assert_close(inertia_from_pinocchio(pin.Inertia.FromCylinder(m, r, h).matrix()),
-                 principal_inertia(m, moments))
+    assert_close(
+        inertia_from_pinocchio(pin.Inertia.FromCylinder(m, r, h).matrix()),
+        principal_inertia(m, moments),
+    )
 
 
 def test_thin_rod_about_its_end_by_change_of_frame():
@@ -112,8 +119,9 @@ def test_momentum_and_coenergy_closed_form(seed):
     P = I @ np.concatenate([w, v])
     assert_close(P[3:], m * vc)
     assert_close(P[:3], np.cross(c, m * vc) + J @ w)
-    assert np.isclose(kinetic_coenergy(I, np.concatenate([w, v])),
-                      0.5 * m * vc @ vc + 0.5 * w @ J @ w, rtol=1e-12)
+    assert np.isclose(
+        kinetic_coenergy(I, np.concatenate([w, v])), 0.5 * m * vc @ vc + 0.5 * w @ J @ w, rtol=1e-12
+    )
 
 
 def test_locked_inertia_eq2_of_two_bodies_by_hand():
@@ -169,8 +177,12 @@ def test_decomposition_round_trip(seed):
     assert np.all(np.diff(d.principal_moments) >= 0)
     assert_close(A @ np.diag(d.principal_moments) @ A.T, d.J_com, rtol=1e-10, atol=1e-12)
     # In the principal frame the inertia takes the diagonal form of Eq. 1.
-    assert_close(transform_inertia(I, d.H_principal), np.diag([*d.principal_moments, m, m, m]),
-                 rtol=1e-9, atol=1e-10)
+    assert_close(
+        transform_inertia(I, d.H_principal),
+        np.diag([*d.principal_moments, m, m, m]),
+        rtol=1e-9,
+        atol=1e-10,
+    )
     assert_close(spatial_inertia(d.mass, d.com, d.J_com), I, rtol=1e-10, atol=1e-12)
 
 

@@ -34,8 +34,13 @@ def random_rotation(rng, scale=np.pi):
 def random_inertia(rng, mass, radius):
     """Physical rotational inertia: a random box-like mass distribution, randomly rotated."""
     dims = rng.uniform(0.3, 1.0, 3) * radius
-    moments = mass / 12 * np.array([dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2,
-                                    dims[0] ** 2 + dims[1] ** 2])
+    moments = (
+        mass
+        / 12
+        * np.array(
+            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
+        )
+    )
     Q = random_rotation(rng)
     return Q @ np.diag(moments) @ Q.T
 
@@ -52,7 +57,9 @@ def random_stable_case(seed, spin):
     foot = EllipsoidFoot(semi, foot_center, foot_rot, max_tilt_deg=80.0, name="f")
     r_min = min(a * a / c, b * b / c)
     mass = rng.uniform(5, 50)
-    com = foot_center + np.array([*rng.uniform(-0.005, 0.005, 2), rng.uniform(0.0, 0.3) * r_min - c])
+    com = foot_center + np.array(
+        [*rng.uniform(-0.005, 0.005, 2), rng.uniform(0.0, 0.3) * r_min - c]
+    )
     J = random_inertia(rng, mass, 0.3)
     body = RigidBody(mass, com, J, {"f": foot})
     q0 = quat_from_axis_angle(rng.normal(size=3), rng.uniform(0.02, 0.08))
@@ -66,11 +73,16 @@ def random_general_case(seed, spin):
     """A random body (CoM anywhere above the foot) and state, for instantaneous comparisons."""
     rng = np.random.default_rng(seed)
     semi = rng.uniform([0.08, 0.05, 0.02], [0.3, 0.2, 0.1])
-    foot = EllipsoidFoot(semi, rng.uniform(-0.05, 0.05, 3), random_rotation(rng, 0.3),
-                         max_tilt_deg=85.0, name="f")
+    foot = EllipsoidFoot(
+        semi, rng.uniform(-0.05, 0.05, 3), random_rotation(rng, 0.3), max_tilt_deg=85.0, name="f"
+    )
     mass = rng.uniform(1, 80)
-    body = RigidBody(mass, rng.uniform(-0.1, 0.1, 3) + [0, 0, rng.uniform(0.0, 1.0)],
-                     random_inertia(rng, mass, 0.8), {"f": foot})
+    body = RigidBody(
+        mass,
+        rng.uniform(-0.1, 0.1, 3) + [0, 0, rng.uniform(0.0, 1.0)],
+        random_inertia(rng, mass, 0.8),
+        {"f": foot},
+    )
     q0 = quat_from_axis_angle(rng.normal(size=3), rng.uniform(0.0, 0.3))
     w0 = rng.uniform(-2, 2, 3)
     if spin == "no_spin":
@@ -108,19 +120,24 @@ def test_theorem1_trajectory_matches_newton_euler(seed, spin):
     """Whole trajectories of the two formulations agree to 1e-8 (both integrated at 1e-12)."""
     body, q0, w0 = random_stable_case(100 + seed, spin)
     y0 = initial_state(body, "f", q0, w0, spin=spin, contact=[0.0, 0.0])
-    res = simulate_rolling(body, "f", y0, spin=spin, duration=2.0, sample_dt=0.1,
-                           rtol=1e-12, atol=1e-13)
+    res = simulate_rolling(
+        body, "f", y0, spin=spin, duration=2.0, sample_dt=0.1, rtol=1e-12, atol=1e-13
+    )
     assert res.stop_reason == "duration"
     R0 = quat_to_matrix(y0[:4])
     com0 = y0[4:7] + R0 @ body.com
     Y = newton_euler_for(body, spin).simulate(y0[:4], com0, w0, res.t)
     tab = res.table
-    np.testing.assert_allclose(tab[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(), Y[:, 4:7],
-                               rtol=0, atol=1e-8)
-    np.testing.assert_allclose(tab[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(), Y[:, 7:10],
-                               rtol=0, atol=1e-8)
-    angles = [geodesic_angle(quat_to_matrix(a), quat_to_matrix(b)) for a, b in
-              zip(res.y[:, :4], Y[:, :4], strict=True)]
+    np.testing.assert_allclose(
+        tab[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(), Y[:, 4:7], rtol=0, atol=1e-8
+    )
+    np.testing.assert_allclose(
+        tab[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(), Y[:, 7:10], rtol=0, atol=1e-8
+    )
+    angles = [
+        geodesic_angle(quat_to_matrix(a), quat_to_matrix(b))
+        for a, b in zip(res.y[:, :4], Y[:, :4], strict=True)
+    ]
     assert max(angles) < 1e-8
 
 
@@ -134,7 +151,9 @@ def test_contact_point_velocity_matches_finite_difference():
         r1 = foot.contact_point(R)
         rdot = contact_point_velocity(foot.shape_operator(r1), foot.normal(r1), w_b)
         h = 1e-6
-        fd = (foot.contact_point(R @ so3_exp(h * w_b)) - foot.contact_point(R @ so3_exp(-h * w_b))) / (2 * h)
+        fd = (
+            foot.contact_point(R @ so3_exp(h * w_b)) - foot.contact_point(R @ so3_exp(-h * w_b))
+        ) / (2 * h)
         np.testing.assert_allclose(rdot, fd, rtol=0, atol=1e-8)
         np.testing.assert_allclose(foot.normal(r1), -R[2], atol=1e-13)
 
@@ -147,8 +166,9 @@ def test_passive_rolling_conserves_energy_over_10s(seed, spin):
     body, q0, w0 = random_stable_case(seed, spin)
     y0 = initial_state(body, "f", q0, w0, spin=spin, contact=[0.0, 0.0])
     # rtol 1e-11 leaves the drift ~1e-13, two orders of magnitude inside the bound.
-    res = simulate_rolling(body, "f", y0, spin=spin, duration=10.0, sample_dt=0.02,
-                           rtol=1e-11, atol=1e-12)
+    res = simulate_rolling(
+        body, "f", y0, spin=spin, duration=10.0, sample_dt=0.02, rtol=1e-11, atol=1e-12
+    )
     s = res.summary()
     assert res.stop_reason == "duration", s
     assert s["energy_drift_rel"] <= 1e-9, s
@@ -183,20 +203,32 @@ def test_coordinate_neutrality(spin):
     """Re-choosing the body frame (origin and orientation) leaves the world trajectory unchanged."""
     body, q0, w0 = random_stable_case(5, spin)
     y0 = initial_state(body, "f", q0, w0, spin=spin, contact=[0.3, 0.1])
-    ref = simulate_rolling(body, "f", y0, spin=spin, duration=3.0, sample_dt=0.05,
-                           rtol=1e-12, atol=1e-13)
+    ref = simulate_rolling(
+        body, "f", y0, spin=spin, duration=3.0, sample_dt=0.05, rtol=1e-12, atol=1e-13
+    )
     rng = np.random.default_rng(11)
     H_new_old = homogeneous(random_rotation(rng), rng.uniform(-0.5, 0.5, 3))
     body2 = body.reframed(H_new_old)
     R_old = quat_to_matrix(q0)
     R_new = R_old @ H_new_old[:3, :3].T
     y0b = initial_state(body2, "f", R_new, w0, spin=spin, contact=[0.3, 0.1])
-    alt = simulate_rolling(body2, "f", y0b, spin=spin, duration=3.0, sample_dt=0.05,
-                           rtol=1e-12, atol=1e-13)
-    cols = ["com_x_m", "com_y_m", "com_z_m", "contact_floor_x_m", "contact_floor_y_m",
-            "w_x_rad_s", "w_y_rad_s", "w_z_rad_s", "energy_J"]
-    np.testing.assert_allclose(alt.table[cols].to_numpy(), ref.table[cols].to_numpy(),
-                               rtol=0, atol=1e-9)
+    alt = simulate_rolling(
+        body2, "f", y0b, spin=spin, duration=3.0, sample_dt=0.05, rtol=1e-12, atol=1e-13
+    )
+    cols = [
+        "com_x_m",
+        "com_y_m",
+        "com_z_m",
+        "contact_floor_x_m",
+        "contact_floor_y_m",
+        "w_x_rad_s",
+        "w_y_rad_s",
+        "w_z_rad_s",
+        "energy_J",
+    ]
+    np.testing.assert_allclose(
+        alt.table[cols].to_numpy(), ref.table[cols].to_numpy(), rtol=0, atol=1e-9
+    )
     H_inv = inverse_pose(H_new_old)
     for qa, qb in zip(ref.y[:, :4], alt.y[:, :4], strict=True):
         # physical body orientation: R_old = R_new H_new_old
@@ -211,8 +243,12 @@ def test_uniform_ball_rolls_uniformly():
     Dynamics*, 2nd ed., Ex. 8.5). The energy and the angular momentum about the contact are then
     trivially conserved. Free spin keeps the vertical spin constant as well."""
     rho, m = 0.2, 3.0
-    ball = RigidBody(m, [0, 0, 0], 0.4 * m * rho**2 * np.eye(3),
-                     {"f": EllipsoidFoot([rho, rho, rho], max_tilt_deg=89.0, name="f")})
+    ball = RigidBody(
+        m,
+        [0, 0, 0],
+        0.4 * m * rho**2 * np.eye(3),
+        {"f": EllipsoidFoot([rho, rho, rho], max_tilt_deg=89.0, name="f")},
+    )
     w0 = np.array([0.7, -1.1, 0.4])
     q0 = quat_from_axis_angle([0.3, 0.2, 1.0], 0.4)
     y0 = initial_state(ball, "f", q0, w0, contact=[0.0, 0.0])
@@ -220,10 +256,15 @@ def test_uniform_ball_rolls_uniformly():
     res = simulate_rolling(ball, "f", y0, duration=0.5, sample_dt=0.05, rtol=1e-12, atol=1e-13)
     t = res.t
     expected_com = np.array([0, 0, rho]) + np.outer(t, np.cross(w0, [0, 0, rho]))
-    np.testing.assert_allclose(res.table[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(),
-                               expected_com, rtol=0, atol=1e-10)
-    np.testing.assert_allclose(res.table[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(),
-                               np.tile(w0, (len(t), 1)), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(
+        res.table[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(), expected_com, rtol=0, atol=1e-10
+    )
+    np.testing.assert_allclose(
+        res.table[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(),
+        np.tile(w0, (len(t), 1)),
+        rtol=0,
+        atol=1e-10,
+    )
 
 
 @pytest.mark.parametrize("axis", ["pitch", "roll"])
@@ -248,8 +289,16 @@ def test_small_rocking_frequency(axis):
     wn = np.sqrt(m * 9.81 * (rho - h) / (Jc + m * h * h))
     y0 = initial_state(body, "f", [1, 0, 0, 0], w0, spin="no_spin", contact=[0, 0])
     period = 2 * np.pi / wn
-    res = simulate_rolling(body, "f", y0, spin="no_spin", duration=2.25 * period, sample_dt=None,
-                           rtol=1e-12, atol=1e-14)
+    res = simulate_rolling(
+        body,
+        "f",
+        y0,
+        spin="no_spin",
+        duration=2.25 * period,
+        sample_dt=None,
+        rtol=1e-12,
+        atol=1e-14,
+    )
     # Zero crossings of the rocking rate give half periods; the amplitude (~1e-3 rad / wn) makes
     # the nonlinear correction O(th^2) ~ 1e-6 relative.
     comp = "w_y_rad_s" if axis == "pitch" else "w_x_rad_s"
@@ -272,8 +321,9 @@ def test_events_and_errors():
     assert abs(res.table["height_residual_m"].iloc[-1]) < 1e-9
     # A narrow single foot with a high CoM falls off its edge.
     body1 = RigidBody(30.0, [0, 0, 0.8], np.diag([3.0, 2.5, 0.6]), {"right": foot})
-    y1 = initial_state(body1, "right", quat_from_axis_angle([1, 0, 0], 0.02), [0, 0, 0],
-                       contact=[0, 0])
+    y1 = initial_state(
+        body1, "right", quat_from_axis_angle([1, 0, 0], 0.02), [0, 0, 0], contact=[0, 0]
+    )
     res1 = simulate_rolling(body1, "right", y1, duration=5.0)
     assert res1.stop_reason in ("left_usable_surface", "tip_over", "lift_off")
     assert res1.stop_time < 5.0
@@ -313,8 +363,9 @@ def test_ankle_wrench_does_work():
         R = quat_to_matrix(y[:4])
         return np.concatenate([R.T @ tau_world, np.zeros(3)])
 
-    res = simulate_rolling(body, "f", y0, duration=1.0, sample_dt=0.001, applied_wrench=wrench,
-                           rtol=1e-12, atol=1e-13)
+    res = simulate_rolling(
+        body, "f", y0, duration=1.0, sample_dt=0.001, applied_wrench=wrench, rtol=1e-12, atol=1e-13
+    )
     tab = res.table
     power = tab[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy() @ tau_world
     from scipy.integrate import simpson
@@ -327,8 +378,9 @@ def test_ankle_wrench_does_work():
 
 def test_quaternion_helper_consistency():
     q = quat_multiply(quat_from_axis_angle([0, 0, 1], 0.3), quat_from_axis_angle([1, 0, 0], 0.2))
-    np.testing.assert_allclose(quat_to_matrix(q), so3_exp([0, 0, 0.3]) @ so3_exp([0.2, 0, 0]),
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        quat_to_matrix(q), so3_exp([0, 0, 0.3]) @ so3_exp([0.2, 0, 0]), atol=1e-14
+    )
 
 
 def test_non_finite_state_stops_with_reason(monkeypatch):

@@ -288,8 +288,9 @@ def test_matrix_quaternion_round_trip(w):
 @SETTINGS
 @given(quats, quats)
 def test_quaternion_product_composes_rotations(a, b):
-    assert_close(quat_to_matrix(quat_multiply(a, b)), quat_to_matrix(a) @ quat_to_matrix(b),
-                 atol=1e-11)
+    assert_close(
+        quat_to_matrix(quat_multiply(a, b)), quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-11
+    )
     a = a / np.linalg.norm(a)
     assert_close(quat_multiply(a, quat_conjugate(a)), [1, 0, 0, 0])
 

@@ -24,8 +24,14 @@ CASES = sorted(validation_case_paths())
 
 def test_the_six_case_kinds_are_bundled():
     kinds = {load_validation_case(n).kind for n in CASES}
-    assert kinds == {"roll", "section5_optimum", "drops", "locked_biped", "rocking",
-                     "humanoid_drop"}
+    assert kinds == {
+        "roll",
+        "section5_optimum",
+        "drops",
+        "locked_biped",
+        "rocking",
+        "humanoid_drop",
+    }
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -63,8 +69,11 @@ def test_harness_catches_inertia_in_the_wrong_frame(monkeypatch):
     from reduced_model.body import RigidBody
     from reduced_model.inertia import spatial_inertia
 
-    monkeypatch.setattr(RigidBody, "inertia",
-                        property(lambda self: spatial_inertia(self.mass, np.zeros(3), self.J_com)))
+    monkeypatch.setattr(
+        RigidBody,
+        "inertia",
+        property(lambda self: spatial_inertia(self.mass, np.zeros(3), self.J_com)),
+    )
     sec = run_case(load_validation_case("rocking_biped"))
     failed = {c.name.split(": ")[1] for c in sec.checks if not c.passed}
     assert failed, "the wrong-frame inertia went unnoticed"
@@ -78,25 +87,57 @@ def _data(name):
 @pytest.mark.parametrize(
     "case,edit,match",
     [
-        ("drops_section5", lambda d: d["validation"].pop("kind"), "missing field 'validation.kind'"),
-        ("drops_section5", lambda d: d["validation"].update(kind="bounce"),
-         "'validation.kind' is 'bounce'; expected one of"),
-        ("drops_section5", lambda d: d["mujoco"].update(profile="stiff"),
-         "'mujoco.profile' is 'stiff'; expected one of"),
-        ("humanoid_drop", lambda d: d["validation"].update(robot="asimo"),
-         "'validation.robot' is 'asimo'; expected one of"),
-        ("drops_section5", lambda d: d["validation"].update(gap_mm=-1.0),
-         "'validation.gap_mm' must be > 0"),
-        ("drops_section5", lambda d: d["validation"].update(down_speed_range=[1.0, 0.2]),
-         "'validation.down_speed_range' must be a range"),
-        ("drops_section5", lambda d: d["validation"].update(count=0),
-         "'validation.count' must be >= 1"),
-        ("drops_section5", lambda d: d["tolerances"].update(trail_max_mm=1.0),
-         "unknown metric 'trail_max_mm' in \\[tolerances\\] for kind 'drops'"),
+        (
+            "drops_section5",
+            lambda d: d["validation"].pop("kind"),
+            "missing field 'validation.kind'",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["validation"].update(kind="bounce"),
+            "'validation.kind' is 'bounce'; expected one of",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["mujoco"].update(profile="stiff"),
+            "'mujoco.profile' is 'stiff'; expected one of",
+        ),
+        (
+            "humanoid_drop",
+            lambda d: d["validation"].update(robot="asimo"),
+            "'validation.robot' is 'asimo'; expected one of",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["validation"].update(gap_mm=-1.0),
+            "'validation.gap_mm' must be > 0",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["validation"].update(down_speed_range=[1.0, 0.2]),
+            "'validation.down_speed_range' must be a range",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["validation"].update(count=0),
+            "'validation.count' must be >= 1",
+        ),
+        (
+            "drops_section5",
+            lambda d: d["tolerances"].update(trail_max_mm=1.0),
+            "unknown metric 'trail_max_mm' in \\[tolerances\\] for kind 'drops'",
+        ),
         ("heel_to_toe", lambda d: d["body"].pop("mass"), "missing field 'body.mass'"),
-        ("heel_to_toe", lambda d: d["feet"]["right"].update(semi_axes=[0.1, -0.1, 0.02]),
-         "semi_axes must all be > 0"),
-        ("rocking_biped", lambda d: d["validation"].update(typo=1), r"unknown field\(s\) \['typo'\]"),
+        (
+            "heel_to_toe",
+            lambda d: d["feet"]["right"].update(semi_axes=[0.1, -0.1, 0.02]),
+            "semi_axes must all be > 0",
+        ),
+        (
+            "rocking_biped",
+            lambda d: d["validation"].update(typo=1),
+            r"unknown field\(s\) \['typo'\]",
+        ),
     ],
 )
 def test_bad_validation_case_names_the_field(case, edit, match):

@@ -38,50 +38,117 @@ CASES_DIR = Path(__file__).with_name("cases")
 KINDS: dict[str, tuple[dict, tuple[str, ...]]] = {
     "roll": (
         {"body_origin": ("string", "as_given", ("as_given", "com"))},
-        ("trail_max_mm", "trail_rms_mm", "trail_end_mm", "trail_frechet_mm", "orientation_max_mrad",
-         "com_max_mm", "angvel_max_rad_s", "energy_drift_mujoco_mJ", "slip_max_mm_s",
-         "penetration_max_um", "reduced_energy_drift_rel"),
+        (
+            "trail_max_mm",
+            "trail_rms_mm",
+            "trail_end_mm",
+            "trail_frechet_mm",
+            "orientation_max_mrad",
+            "com_max_mm",
+            "angvel_max_rad_s",
+            "energy_drift_mujoco_mJ",
+            "slip_max_mm_s",
+            "penetration_max_um",
+            "reduced_energy_drift_rel",
+        ),
     ),
     "section5_optimum": (
-        {"robot": ("string", None, None), "posture": ("string", None, None),
-         "gamma_deg": ("vector2", None, None), "beta_deg": ("number", None, None)},
-        ("trail_max_mm", "trail_rms_mm", "trail_end_mm", "trail_frechet_mm", "orientation_max_mrad",
-         "com_max_mm", "angvel_max_rad_s", "energy_drift_mujoco_mJ", "slip_max_mm_s",
-         "penetration_max_um", "reduced_energy_drift_rel", "d_reduced_m", "d_mujoco_mm"),
+        {
+            "robot": ("string", None, None),
+            "posture": ("string", None, None),
+            "gamma_deg": ("vector2", None, None),
+            "beta_deg": ("number", None, None),
+        },
+        (
+            "trail_max_mm",
+            "trail_rms_mm",
+            "trail_end_mm",
+            "trail_frechet_mm",
+            "orientation_max_mrad",
+            "com_max_mm",
+            "angvel_max_rad_s",
+            "energy_drift_mujoco_mJ",
+            "slip_max_mm_s",
+            "penetration_max_um",
+            "reduced_energy_drift_rel",
+            "d_reduced_m",
+            "d_mujoco_mm",
+        ),
     ),
     "drops": (
-        {"count": ("integer", 24, "positive"), "seed": ("integer", 0, "nonnegative"),
-         "width_m": ("number", None, "positive"), "tilt_deg_max": ("number", 12.0, "nonnegative"),
-         "down_speed_range": ("vector2", [0.2, 1.0], "increasing_positive"),
-         "lateral_speed_max": ("number", 0.2, "nonnegative"),
-         "angular_speed_max": ("number", 1.0, "nonnegative"), "gap_mm": ("number", 1.0, "positive")},
-        ("impacts", "loss_rel_err_eq27_max", "loss_rel_err_eq27_mean", "loss_rel_err_eq17_max",
-         "eq26_vs_eq27_max", "twist_err_rel_max"),
+        {
+            "count": ("integer", 24, "positive"),
+            "seed": ("integer", 0, "nonnegative"),
+            "width_m": ("number", None, "positive"),
+            "tilt_deg_max": ("number", 12.0, "nonnegative"),
+            "down_speed_range": ("vector2", [0.2, 1.0], "increasing_positive"),
+            "lateral_speed_max": ("number", 0.2, "nonnegative"),
+            "angular_speed_max": ("number", 1.0, "nonnegative"),
+            "gap_mm": ("number", 1.0, "positive"),
+        },
+        (
+            "impacts",
+            "loss_rel_err_eq27_max",
+            "loss_rel_err_eq27_mean",
+            "loss_rel_err_eq17_max",
+            "eq26_vs_eq27_max",
+            "twist_err_rel_max",
+        ),
     ),
     "locked_biped": (
-        {"posture": ("table", {}, None), "tilt_rad": ("number", 0.06, None),
-         "duration": ("number", 0.45, "positive"), "total_mass": ("number", 40.0, "positive"),
-         "leg_mass_fraction": ("number", 0.3, "positive")},
-        ("weld_vs_single_pos_mm", "weld_vs_single_rot_mrad", "reduced_trail_max_mm",
-         "strike_time_err_ms", "post_impact_twist_rel_err", "impacts"),
+        {
+            "posture": ("table", {}, None),
+            "tilt_rad": ("number", 0.06, None),
+            "duration": ("number", 0.45, "positive"),
+            "total_mass": ("number", 40.0, "positive"),
+            "leg_mass_fraction": ("number", 0.3, "positive"),
+        },
+        (
+            "weld_vs_single_pos_mm",
+            "weld_vs_single_rot_mrad",
+            "reduced_trail_max_mm",
+            "strike_time_err_ms",
+            "post_impact_twist_rel_err",
+            "impacts",
+        ),
     ),
     "rocking": (
-        {"posture": ("table", {}, None), "tilt_rad": ("number", 0.04, None),
-         "roll_rate": ("number", 0.0, None), "duration": ("number", 6.0, "positive"),
-         "total_mass": ("number", 40.0, "positive"), "leg_mass_fraction": ("number", 0.3, "positive"),
-         "foot_semi_axes": ("vector3", None, "positive")},
-        ("impacts", "energy_after_rel_err_max", "loss_rel_err_eq27_max", "impact_time_err_max_ms",
-         "reduced_impacts"),
+        {
+            "posture": ("table", {}, None),
+            "tilt_rad": ("number", 0.04, None),
+            "roll_rate": ("number", 0.0, None),
+            "duration": ("number", 6.0, "positive"),
+            "total_mass": ("number", 40.0, "positive"),
+            "leg_mass_fraction": ("number", 0.3, "positive"),
+            "foot_semi_axes": ("vector3", None, "positive"),
+        },
+        (
+            "impacts",
+            "energy_after_rel_err_max",
+            "loss_rel_err_eq27_max",
+            "impact_time_err_max_ms",
+            "reduced_impacts",
+        ),
     ),
     "humanoid_drop": (
-        {"robot": ("string", "talos", "robot"), "posture": ("string", "half-sitting", None),
-         "count": ("integer", 6, "positive"), "seed": ("integer", 0, "nonnegative"),
-         "tilt_deg_max": ("number", 8.0, "positive"),
-         "down_speed_range": ("vector2", [0.3, 1.0], "increasing_positive"),
-         "kp": ("number", 3000.0, "positive"), "kv": ("number", 30.0, "nonnegative"),
-         "gap_mm": ("number", 1.0, "positive")},
-        ("impacts", "loss_rel_err_eq27_max", "loss_rel_err_eq17_max", "eq26_vs_eq27_max",
-         "measured_between_fraction"),
+        {
+            "robot": ("string", "talos", "robot"),
+            "posture": ("string", "half-sitting", None),
+            "count": ("integer", 6, "positive"),
+            "seed": ("integer", 0, "nonnegative"),
+            "tilt_deg_max": ("number", 8.0, "positive"),
+            "down_speed_range": ("vector2", [0.3, 1.0], "increasing_positive"),
+            "kp": ("number", 3000.0, "positive"),
+            "kv": ("number", 30.0, "nonnegative"),
+            "gap_mm": ("number", 1.0, "positive"),
+        },
+        (
+            "impacts",
+            "loss_rel_err_eq27_max",
+            "loss_rel_err_eq17_max",
+            "eq26_vs_eq27_max",
+            "measured_between_fraction",
+        ),
     ),
 }
 
@@ -136,11 +203,15 @@ def validation_case_paths() -> dict[str, Path]:
 
 def _read_param(r: FieldReader, key: str, typ: str, default, constraint):
     if typ == "number":
-        v = r.number(key, default, positive=constraint == "positive",
-                     nonnegative=constraint == "nonnegative")
+        v = r.number(
+            key, default, positive=constraint == "positive", nonnegative=constraint == "nonnegative"
+        )
     elif typ == "integer":
-        v = r.integer(key, default, minimum=1 if constraint == "positive" else 0
-                      if constraint == "nonnegative" else None)
+        v = r.integer(
+            key,
+            default,
+            minimum=1 if constraint == "positive" else 0 if constraint == "nonnegative" else None,
+        )
     elif typ == "string":
         choices = constraint if isinstance(constraint, tuple) else None
         if constraint == "robot":
@@ -200,8 +271,10 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
     if tol is not None:
         for key in list(tol.table):
             if key not in metrics:
-                raise CaseError(f"{source}: unknown metric '{key}' in [tolerances] for kind "
-                                f"{kind!r}; known metrics: {list(metrics)}")
+                raise CaseError(
+                    f"{source}: unknown metric '{key}' in [tolerances] for kind "
+                    f"{kind!r}; known metrics: {list(metrics)}"
+                )
             v = tol.raw(key)
             if isinstance(v, dict):
                 sub = FieldReader(v, f"tolerances.{key}", source)
@@ -223,14 +296,26 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
         for k in ("body", "feet", "initial", "run"):
             top.raw(k, required=False)
     top.finish()
-    return ValidationCase(name, description, kind, path or Path(source), params, profile,
-                          overrides, tuple(bounds), rolling, data)
+    return ValidationCase(
+        name,
+        description,
+        kind,
+        path or Path(source),
+        params,
+        profile,
+        overrides,
+        tuple(bounds),
+        rolling,
+        data,
+    )
 
 
 def load_validation_case(name_or_path: str) -> ValidationCase:
     p = resolve_case_path(name_or_path)
     data = load_toml(p)
     if "validation" not in data:
-        raise CaseError(f"{p}: not a validation case (it has no [validation] table); "
-                        f"validation cases: {', '.join(validation_case_paths())}")
+        raise CaseError(
+            f"{p}: not a validation case (it has no [validation] table); "
+            f"validation cases: {', '.join(validation_case_paths())}"
+        )
     return parse_validation_case(data, str(p), p)

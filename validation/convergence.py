@@ -62,38 +62,58 @@ def convergence_table(*, n_drops: int = 8, progress=None) -> pd.DataFrame:
         say(f"convergence: {series}, dt {dt * 1e3:g} ms, tau {tau * 1e3:g} ms, damping {zeta:g}")
         prof = get_profile("near_rigid", timestep=dt, time_constant=tau, damping_ratio=zeta)
         t0 = time.perf_counter()
-        m, *_ = harness.compare_roll(roll_case.body, roll_case.stance, roll_case.initial_state(),
-                                     spin=roll_case.spin, duration=roll_case.duration, profile=prof,
-                                     sample_every_s=max(dt, 1e-3))
+        m, *_ = harness.compare_roll(
+            roll_case.body,
+            roll_case.stance,
+            roll_case.initial_state(),
+            spin=roll_case.spin,
+            duration=roll_case.duration,
+            profile=prof,
+            sample_every_s=max(dt, 1e-3),
+        )
         sim = build_single_body(body_d, "right", profile=prof)
         df = harness._run_drops(sim, drops, restitution=None)
-        rows.append({
-            "series": series, "timestep_ms": 1e3 * dt, "time_constant_ms": 1e3 * tau,
-            "damping_ratio": zeta,
-            "trail_max_mm": m["trail_max_mm"], "orientation_max_mrad": m["orientation_max_mrad"],
-            "loss_rel_err_mean": float(df["rel_err_eq27"].abs().mean()),
-            "loss_rel_err_max": float(df["rel_err_eq27"].abs().max()),
-            "twist_rel_err_mean": float((df["twist_err_eq27"] / df["twist_norm_after"]).mean()),
-            "wall_s": time.perf_counter() - t0,
-        })
+        rows.append(
+            {
+                "series": series,
+                "timestep_ms": 1e3 * dt,
+                "time_constant_ms": 1e3 * tau,
+                "damping_ratio": zeta,
+                "trail_max_mm": m["trail_max_mm"],
+                "orientation_max_mrad": m["orientation_max_mrad"],
+                "loss_rel_err_mean": float(df["rel_err_eq27"].abs().mean()),
+                "loss_rel_err_max": float(df["rel_err_eq27"].abs().max()),
+                "twist_rel_err_mean": float((df["twist_err_eq27"] / df["twist_norm_after"]).mean()),
+                "wall_s": time.perf_counter() - t0,
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def convergence_section(fig_dir: Path | None, *, progress=None) -> Section:
     t0 = time.perf_counter()
     tab = convergence_table(progress=progress)
-    sec = Section("convergence", "Convergence study: MuJoCo's contact time constant and time step",
-                  text=__doc__.split("\n\n", 1)[1])
+    sec = Section(
+        "convergence",
+        "Convergence study: MuJoCo's contact time constant and time step",
+        text=__doc__.split("\n\n", 1)[1],
+    )
     sec.tables.append(("discrepancy per setting", tab))
     a = tab[tab["series"].str.startswith("A")]
     b = tab[tab["series"].str.startswith("B")]
     c = tab[tab["series"].str.startswith("C")]
     # The discrepancy must shrink along series A (the trail) from the coarsest to the finest point.
     sec.checks = [
-        Check("convergence: trail error shrinks along A (finest/coarsest)",
-              a["trail_max_mm"].iloc[-1] / a["trail_max_mm"].iloc[0], 0.5),
-        Check("convergence: impact-loss error at the finest A point", a["loss_rel_err_mean"].iloc[-1],
-              0.03),
+        Check(
+            "convergence: trail error shrinks along A (finest/coarsest)",
+            a["trail_max_mm"].iloc[-1] / a["trail_max_mm"].iloc[0],
+            0.5,
+        ),
+        Check(
+            "convergence: impact-loss error at the finest A point",
+            a["loss_rel_err_mean"].iloc[-1],
+            0.03,
+        ),
     ]
     sec.summary = {"rows": tab.to_dict(orient="records")}
     if fig_dir is not None:
@@ -107,12 +127,24 @@ def convergence_section(fig_dir: Path | None, *, progress=None) -> Section:
         axs[1].loglog(b["time_constant_ms"], b["loss_rel_err_mean"], "s--", label="B: dt = 0.25 ms")
         axs[1].set_ylabel("impact energy loss, mean |rel. error| of Eq. 27")
         axs[2].loglog(a["time_constant_ms"], a["twist_rel_err_mean"], "o-", label="A: tau = 2 dt")
-        axs[2].loglog(b["time_constant_ms"], b["twist_rel_err_mean"], "s--", label="B: dt = 0.25 ms")
+        axs[2].loglog(
+            b["time_constant_ms"], b["twist_rel_err_mean"], "s--", label="B: dt = 0.25 ms"
+        )
         for zeta, row in zip(c["damping_ratio"], c.itertuples(), strict=True):
-            axs[1].plot(row.time_constant_ms, row.loss_rel_err_mean, "^", ms=8,
-                        label=f"C: damping ratio {zeta:g}")
-            axs[2].plot(row.time_constant_ms, row.twist_rel_err_mean, "^", ms=8,
-                        label=f"C: damping ratio {zeta:g}")
+            axs[1].plot(
+                row.time_constant_ms,
+                row.loss_rel_err_mean,
+                "^",
+                ms=8,
+                label=f"C: damping ratio {zeta:g}",
+            )
+            axs[2].plot(
+                row.time_constant_ms,
+                row.twist_rel_err_mean,
+                "^",
+                ms=8,
+                label=f"C: damping ratio {zeta:g}",
+            )
         axs[2].set_ylabel("post-impact twist, mean rel. error")
         for ax in axs:
             ax.set_xlabel("contact time constant tau [ms]")

@@ -58,8 +58,17 @@ def _fig_path(fig_dir, name):
 # ----------------------------------------------------------------------------------------------
 
 
-def compare_roll(body: RigidBody, stance: str, y0, *, spin: str, duration: float, profile,
-                 rtol: float = 1e-11, sample_every_s: float = 1e-3):
+def compare_roll(
+    body: RigidBody,
+    stance: str,
+    y0,
+    *,
+    spin: str,
+    duration: float,
+    profile,
+    rtol: float = 1e-11,
+    sample_every_s: float = 1e-3,
+):
     """Reduced model (Theorem 1) and MuJoCo from the same rolling state; returns
     (metrics, error table, reduced table, MuJoCo table)."""
     sim = build_single_body(body, stance, profile=profile)
@@ -69,15 +78,36 @@ def compare_roll(body: RigidBody, stance: str, y0, *, spin: str, duration: float
     run = mjs.simulate(sim, d, duration, sample_every=every, require_contact=stance)
     if not run.completed:
         raise RuntimeError(f"MuJoCo roll stopped early: {run.message}")
-    ref = simulate_rolling(body, stance, y0, spin=spin, duration=duration,
-                           sample_dt=every * profile.timestep, rtol=rtol, atol=rtol * 1e-2)
+    ref = simulate_rolling(
+        body,
+        stance,
+        y0,
+        spin=spin,
+        duration=duration,
+        sample_dt=every * profile.timestep,
+        rtol=rtol,
+        atol=rtol * 1e-2,
+    )
     if ref.stop_reason != "duration":
         raise RuntimeError(f"reduced-model roll stopped early: {ref.message}")
     mt = run.table
     t = mt["t_s"].to_numpy()
     rt = ref.table
-    cols = ["contact_floor_x_m", "contact_floor_y_m", "com_x_m", "com_y_m", "com_z_m",
-            "w_x_rad_s", "w_y_rad_s", "w_z_rad_s", "q_w", "q_x", "q_y", "q_z", "energy_J"]
+    cols = [
+        "contact_floor_x_m",
+        "contact_floor_y_m",
+        "com_x_m",
+        "com_y_m",
+        "com_z_m",
+        "w_x_rad_s",
+        "w_y_rad_s",
+        "w_z_rad_s",
+        "q_w",
+        "q_x",
+        "q_y",
+        "q_z",
+        "energy_J",
+    ]
     R_ = align_in_time(t, rt["t_s"].to_numpy(), rt[cols].to_numpy())
     red = pd.DataFrame(R_, columns=cols)
     red.insert(0, "t_s", t)
@@ -87,10 +117,16 @@ def compare_roll(body: RigidBody, stance: str, y0, *, spin: str, duration: float
     Rr = np.stack([quat_to_matrix(q) for q in red[["q_w", "q_x", "q_y", "q_z"]].to_numpy()])
     Rm = np.stack([quat_to_matrix(q) for q in mt[["q_w", "q_x", "q_y", "q_z"]].to_numpy()])
     ang = orientation_errors(Rr, Rm)
-    com_e = np.linalg.norm(red[["com_x_m", "com_y_m", "com_z_m"]].to_numpy()
-                           - mt[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(), axis=1)
-    w_e = np.linalg.norm(red[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy()
-                         - mt[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(), axis=1)
+    com_e = np.linalg.norm(
+        red[["com_x_m", "com_y_m", "com_z_m"]].to_numpy()
+        - mt[["com_x_m", "com_y_m", "com_z_m"]].to_numpy(),
+        axis=1,
+    )
+    w_e = np.linalg.norm(
+        red[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy()
+        - mt[["w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]].to_numpy(),
+        axis=1,
+    )
     trail_e = np.full(len(t), np.nan)
     trail_e[ok] = np.linalg.norm(trail_r[ok] - trail_m[ok], axis=1)
     E = mt["energy_J"].to_numpy()
@@ -104,19 +140,39 @@ def compare_roll(body: RigidBody, stance: str, y0, *, spin: str, duration: float
         "penetration_max_um": 1e6 * float(np.nanmax(mt[f"{stance}_penetration_m"].to_numpy())),
         "reduced_energy_drift_rel": ref.summary()["energy_drift_rel"],
     }
-    errors = pd.DataFrame({"t_s": t, "orientation_err_mrad": 1e3 * ang, "com_err_mm": 1e3 * com_e,
-                           "angvel_err_rad_s": w_e, "trail_err_mm": 1e3 * trail_e,
-                           "energy_mujoco_J": E, "energy_reduced_J": red["energy_J"].to_numpy()})
+    errors = pd.DataFrame(
+        {
+            "t_s": t,
+            "orientation_err_mrad": 1e3 * ang,
+            "com_err_mm": 1e3 * com_e,
+            "angvel_err_rad_s": w_e,
+            "trail_err_mm": 1e3 * trail_e,
+            "energy_mujoco_J": E,
+            "energy_reduced_J": red["energy_J"].to_numpy(),
+        }
+    )
     return metrics, errors, red, mt
 
 
 def _fig_roll(errors, red, mt, stance, path, title):
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
     ax = axs[0]
-    ax.plot(red["contact_floor_x_m"], red["contact_floor_y_m"], "-", lw=2.5, color="#7fd3ff",
-            label="reduced model (Theorem 1)")
-    ax.plot(mt[f"{stance}_contact_floor_x_m"], mt[f"{stance}_contact_floor_y_m"], "--", lw=1.2,
-            color="k", label="MuJoCo")
+    ax.plot(
+        red["contact_floor_x_m"],
+        red["contact_floor_y_m"],
+        "-",
+        lw=2.5,
+        color="#7fd3ff",
+        label="reduced model (Theorem 1)",
+    )
+    ax.plot(
+        mt[f"{stance}_contact_floor_x_m"],
+        mt[f"{stance}_contact_floor_y_m"],
+        "--",
+        lw=1.2,
+        color="k",
+        label="MuJoCo",
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -140,8 +196,9 @@ def _fig_roll(errors, red, mt, stance, path, title):
 
 def _roll_section(case, body, stance, y0, spin, duration, fig_dir, *, text="", check=True):
     prof = _profile(case)
-    metrics, errors, red, mt = compare_roll(body, stance, y0, spin=spin, duration=duration,
-                                            profile=prof)
+    metrics, errors, red, mt = compare_roll(
+        body, stance, y0, spin=spin, duration=duration, profile=prof
+    )
     sec = Section(case.name, case.description or case.name, text=text)
     sec.summary = {"kind": case.kind, "profile": prof.name, "metrics": metrics}
     sec.tables.append(("metrics", pd.DataFrame([metrics])))
@@ -151,8 +208,9 @@ def _roll_section(case, body, stance, y0, spin, duration, fig_dir, *, text="", c
         sec.figures.append(("Contact trail, reduced vs MuJoCo, and errors over time", path))
     if check:
         sec.checks = _checks(case, metrics)
-    sec.summary["final_contact_mujoco_m"] = mt[[f"{stance}_contact_floor_x_m",
-                                               f"{stance}_contact_floor_y_m"]].to_numpy()[-1].tolist()
+    sec.summary["final_contact_mujoco_m"] = (
+        mt[[f"{stance}_contact_floor_x_m", f"{stance}_contact_floor_y_m"]].to_numpy()[-1].tolist()
+    )
     return sec
 
 
@@ -162,20 +220,34 @@ def run_roll(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     if case.params["body_origin"] == "com":
         H = homogeneous(np.eye(3), -body.com)
         body = body.reframed(H)
-        y0 = initial_state(body, rc.stance, rc.orientation, rc.angular_velocity, spin=rc.spin,
-                           contact=y0[7:9])
+        y0 = initial_state(
+            body, rc.stance, rc.orientation, rc.angular_velocity, spin=rc.spin, contact=y0[7:9]
+        )
     elif case.params["body_origin"] != "as_given":
-        raise ValueError(f"case {case.name}: validation.body_origin must be 'as_given' or 'com', "
-                         f"got {case.params['body_origin']!r}")
-    return _roll_section(case, body, rc.stance, y0, rc.spin, rc.duration, fig_dir,
-                         text=f"Body: {rc.body_source}; stance foot `{rc.stance}`; spin `{rc.spin}`.")
+        raise ValueError(
+            f"case {case.name}: validation.body_origin must be 'as_given' or 'com', "
+            f"got {case.params['body_origin']!r}"
+        )
+    return _roll_section(
+        case,
+        body,
+        rc.stance,
+        y0,
+        rc.spin,
+        rc.duration,
+        fig_dir,
+        text=f"Body: {rc.body_source}; stance foot `{rc.stance}`; spin `{rc.spin}`.",
+    )
 
 
 def run_section5(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     from reduced_model import design
 
-    kw = {k: v for k, v in (("robot", case.params["robot"]), ("posture", case.params["posture"]))
-          if v is not None}
+    kw = {
+        k: v
+        for k, v in (("robot", case.params["robot"]), ("posture", case.params["posture"]))
+        if v is not None
+    }
     if case.params["gamma_deg"] is not None:
         kw["gamma_deg"] = tuple(case.params["gamma_deg"])
     if case.params["beta_deg"] is not None:
@@ -187,13 +259,30 @@ def run_section5(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     opt = design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], evaluator=ev)
     width, speed = map(float, opt.x)
     body = setup.rigid_body(width)
-    y0 = initial_state(body, "right", setup.orientation, setup.initial_angular_velocity(speed),
-                       spin="no_spin", contact=[0.0, 0.0])
-    sec = _roll_section(case, body, "right", y0, "no_spin", setup.t_step, fig_dir,
-                        text=(f"The Section V optimum (2r_y = {width:.6f} m, |w_init| = {speed:.6f} "
-                              f"rad/s, found by Newton from the sweep) rolled by the reduced model "
-                              f"(no spin) and by MuJoCo (torsional friction) for t_step = "
-                              f"{setup.t_step} s. Body: {setup.body_source}."), check=False)
+    y0 = initial_state(
+        body,
+        "right",
+        setup.orientation,
+        setup.initial_angular_velocity(speed),
+        spin="no_spin",
+        contact=[0.0, 0.0],
+    )
+    sec = _roll_section(
+        case,
+        body,
+        "right",
+        y0,
+        "no_spin",
+        setup.t_step,
+        fig_dir,
+        text=(
+            f"The Section V optimum (2r_y = {width:.6f} m, |w_init| = {speed:.6f} "
+            f"rad/s, found by Newton from the sweep) rolled by the reduced model "
+            f"(no spin) and by MuJoCo (torsional friction) for t_step = "
+            f"{setup.t_step} s. Body: {setup.body_source}."
+        ),
+        check=False,
+    )
     m = sec.summary["metrics"]
     m["d_reduced_m"] = float(opt.d)
     end_mj = np.asarray(sec.summary["final_contact_mujoco_m"])
@@ -292,23 +381,41 @@ def run_drops(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     if width is None:
         ev = design.Evaluator(setup)
         b = design.sweep(setup, ev).best()
-        width = float(design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], evaluator=ev).x[0])
+        width = float(
+            design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], evaluator=ev).x[0]
+        )
     body = setup.rigid_body(width)
     prof = _profile(case)
     e = _profile_restitution(prof)
     sim = build_single_body(body, "right", profile=prof)
     rng = np.random.default_rng(p["seed"])
-    states = [(H, T, None) for H, T in _drop_states(
-        rng, p["count"], body, "right", p["tilt_deg_max"], p["down_speed_range"],
-        p["lateral_speed_max"], p["angular_speed_max"], 1e-3 * p["gap_mm"])]
+    states = [
+        (H, T, None)
+        for H, T in _drop_states(
+            rng,
+            p["count"],
+            body,
+            "right",
+            p["tilt_deg_max"],
+            p["down_speed_range"],
+            p["lateral_speed_max"],
+            p["angular_speed_max"],
+            1e-3 * p["gap_mm"],
+        )
+    ]
     df = _run_drops(sim, states, restitution=e)
     metrics = _impact_metrics(df)
-    sec = Section(case.name, case.description or case.name,
-                  text=(f"{len(df)} drops of the Section V body (foot width {width:.4f} m) onto its "
-                        f"foot; MuJoCo profile `{prof.name}` (effective restitution {e:.3f} on the "
-                        f"standard drop). Predictions from MuJoCo's pre-impact state: Eq. 27 on "
-                        f"the locked inertia, plastic and with that restitution; for a single body "
-                        f"Eq. 17 on the full mass matrix coincides with Eq. 27."))
+    sec = Section(
+        case.name,
+        case.description or case.name,
+        text=(
+            f"{len(df)} drops of the Section V body (foot width {width:.4f} m) onto its "
+            f"foot; MuJoCo profile `{prof.name}` (effective restitution {e:.3f} on the "
+            f"standard drop). Predictions from MuJoCo's pre-impact state: Eq. 27 on "
+            f"the locked inertia, plastic and with that restitution; for a single body "
+            f"Eq. 17 on the full mass matrix coincides with Eq. 27."
+        ),
+    )
     sec.summary = {"kind": case.kind, "profile": prof.name, "restitution": e, "metrics": metrics}
     sec.tables += [("metrics", pd.DataFrame([metrics])), ("per-impact energies", df)]
     path = _fig_path(fig_dir, f"{case.name}_losses.png")
@@ -369,30 +476,44 @@ def run_locked_biped(case: ValidationCase, fig_dir=None, progress=None) -> Secti
     tw = recs["welded biped"].samples(every=2)
     ts = recs["single body"].samples(every=2)
     n = min(len(tw), len(ts))
-    dpos = np.linalg.norm(tw[["p_x_m", "p_y_m", "p_z_m"]].to_numpy()[:n]
-                          - ts[["p_x_m", "p_y_m", "p_z_m"]].to_numpy()[:n], axis=1)
+    dpos = np.linalg.norm(
+        tw[["p_x_m", "p_y_m", "p_z_m"]].to_numpy()[:n]
+        - ts[["p_x_m", "p_y_m", "p_z_m"]].to_numpy()[:n],
+        axis=1,
+    )
     Rw = np.stack([quat_to_matrix(q) for q in tw[["q_w", "q_x", "q_y", "q_z"]].to_numpy()[:n]])
     Rs = np.stack([quat_to_matrix(q) for q in ts[["q_w", "q_x", "q_y", "q_z"]].to_numpy()[:n]])
     drot = orientation_errors(Rw, Rs)
     # reduced model: roll on the right foot, strike the left (Eq. 27), roll on
     y0 = _reduced_from_pose(body, stance, H, np.zeros(3))
-    hy = simulate_hybrid(body, stance, y0, duration=p["duration"], max_impacts=5,
-                         sample_dt=2 * prof.timestep, rtol=1e-11, atol=1e-13)
+    hy = simulate_hybrid(
+        body,
+        stance,
+        y0,
+        duration=p["duration"],
+        max_impacts=5,
+        sample_dt=2 * prof.timestep,
+        rtol=1e-11,
+        atol=1e-13,
+    )
     rec = recs["welded biped"]
     hits = imp.find_impacts(rec)
     hits = [h for h in hits if h[0] != stance or rec.t[h[1]] > 0.01]
     mj_imp = [imp.measure_impact(rec, f, i, j, index=k) for k, (f, i, j) in enumerate(hits)]
-    metrics = {"weld_vs_single_pos_mm": 1e3 * float(dpos.max()),
-               "weld_vs_single_rot_mrad": 1e3 * float(drot.max()),
-               "impacts": float(len(mj_imp))}
+    metrics = {
+        "weld_vs_single_pos_mm": 1e3 * float(dpos.max()),
+        "weld_vs_single_rot_mrad": 1e3 * float(drot.max()),
+        "impacts": float(len(mj_imp)),
+    }
     # reduced vs MuJoCo until the first strike
     ph0 = hy.phases[0].table
     t_strike_red = hy.impacts[0].t if hy.impacts else np.nan
     t_strike_mj = rec.t[hits[0][1]] if hits else np.nan
     tm = tw["t_s"].to_numpy()
     sel = tm <= min(t_strike_red, t_strike_mj) - 2 * prof.contact_time_constant
-    red = align_in_time(tm[sel], ph0["t_s"].to_numpy(),
-                        ph0[["contact_floor_x_m", "contact_floor_y_m"]].to_numpy())
+    red = align_in_time(
+        tm[sel], ph0["t_s"].to_numpy(), ph0[["contact_floor_x_m", "contact_floor_y_m"]].to_numpy()
+    )
     mtr = tw[["right_contact_floor_x_m", "right_contact_floor_y_m"]].to_numpy()[sel]
     ok = np.all(np.isfinite(mtr), axis=1)
     metrics["reduced_trail_max_mm"] = 1e3 * float(np.linalg.norm(red[ok] - mtr[ok], axis=1).max())
@@ -400,14 +521,21 @@ def run_locked_biped(case: ValidationCase, fig_dir=None, progress=None) -> Secti
     if hy.impacts and mj_imp:
         T_red = hy.impacts[0].T_plus
         T_mj = mj_imp[0].T_plus_measured
-        metrics["post_impact_twist_rel_err"] = float(np.linalg.norm(T_red - T_mj) / np.linalg.norm(T_mj))
+        metrics["post_impact_twist_rel_err"] = float(
+            np.linalg.norm(T_red - T_mj) / np.linalg.norm(T_mj)
+        )
     else:
         metrics["post_impact_twist_rel_err"] = float("nan")
-    sec = Section(case.name, case.description or case.name,
-                  text=("A biped with every joint welded (MuJoCo removes the joints: exact locking) "
-                        "against a single MuJoCo body with the same locked inertia (Eq. 2), and the "
-                        "reduced hybrid model (rolling, Eq. 27 at the strike), from the same tilted "
-                        f"start; profile `{prof.name}`."))
+    sec = Section(
+        case.name,
+        case.description or case.name,
+        text=(
+            "A biped with every joint welded (MuJoCo removes the joints: exact locking) "
+            "against a single MuJoCo body with the same locked inertia (Eq. 2), and the "
+            "reduced hybrid model (rolling, Eq. 27 at the strike), from the same tilted "
+            f"start; profile `{prof.name}`."
+        ),
+    )
     sec.summary = {"kind": case.kind, "profile": prof.name, "metrics": metrics}
     sec.tables.append(("metrics", pd.DataFrame([metrics])))
     path = _fig_path(fig_dir, f"{case.name}.png")
@@ -430,7 +558,9 @@ def run_locked_biped(case: ValidationCase, fig_dir=None, progress=None) -> Secti
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
-        sec.figures.append(("Locked biped vs single body, and the reduced model through the strike", path))
+        sec.figures.append(
+            ("Locked biped vs single body, and the reduced model through the strike", path)
+        )
     sec.checks = _checks(case, metrics)
     return sec
 
@@ -450,62 +580,95 @@ def run_rocking(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     mjs.set_state(weld, d, H, np.concatenate([H[:3, :3].T @ w0, np.zeros(3)]))
     rec = imp.record(weld, d, p["duration"])
     hits = [h for h in imp.find_impacts(rec) if rec.t[h[1]] > 0.005]
-    mj = pd.DataFrame([imp.measure_impact(rec, f, i, j, index=k).row
-                       for k, (f, i, j) in enumerate(hits)])
+    mj = pd.DataFrame(
+        [imp.measure_impact(rec, f, i, j, index=k).row for k, (f, i, j) in enumerate(hits)]
+    )
     dd = weld.make_data()
     e_after = []
-    for (_, _, j) in hits:
+    for _, _, j in hits:
         rec.restore(dd, j)
         e_after.append(mjs.kinetic_energy(weld, dd) + mjs.potential_energy(weld, dd))
     mj["energy_after_measured_J"] = e_after
     y0 = _reduced_from_pose(body, stance, H, w0)
-    hy = simulate_hybrid(body, stance, y0, duration=p["duration"], max_impacts=200,
-                         sample_dt=0.002, rtol=1e-11, atol=1e-13)
+    hy = simulate_hybrid(
+        body,
+        stance,
+        y0,
+        duration=p["duration"],
+        max_impacts=200,
+        sample_dt=0.002,
+        rtol=1e-11,
+        atol=1e-13,
+    )
     red = hy.impact_table()
     n = min(len(red), len(mj))
     # The reduced energy lives on a rigid floor; MuJoCo's potential is penetration-corrected.
     E0_mj = mj["potential_before_J"].iloc[0] + mj["kinetic_before_J"].iloc[0] if len(mj) else np.nan
     E0_red = red["kinetic_before_J"].iloc[0] + red["potential_J"].iloc[0] if len(red) else np.nan
-    table = pd.DataFrame({
-        "impact": np.arange(n),
-        "foot": mj["foot"].to_numpy()[:n],
-        "t_measured_s": mj["t_pre_s"].to_numpy()[:n],
-        "t_reduced_s": red["t_s"].to_numpy()[:n],
-        "energy_lost_measured_J": mj["energy_lost_measured_J"].to_numpy()[:n],
-        "energy_lost_eq27_J": mj["energy_lost_eq27_J"].to_numpy()[:n],
-        "energy_lost_reduced_J": red["energy_lost_J"].to_numpy()[:n],
-        "energy_after_measured_J": mj["energy_after_measured_J"].to_numpy()[:n],
-        "energy_after_reduced_J": red["energy_after_J"].to_numpy()[:n],
-    })
+    table = pd.DataFrame(
+        {
+            "impact": np.arange(n),
+            "foot": mj["foot"].to_numpy()[:n],
+            "t_measured_s": mj["t_pre_s"].to_numpy()[:n],
+            "t_reduced_s": red["t_s"].to_numpy()[:n],
+            "energy_lost_measured_J": mj["energy_lost_measured_J"].to_numpy()[:n],
+            "energy_lost_eq27_J": mj["energy_lost_eq27_J"].to_numpy()[:n],
+            "energy_lost_reduced_J": red["energy_lost_J"].to_numpy()[:n],
+            "energy_after_measured_J": mj["energy_after_measured_J"].to_numpy()[:n],
+            "energy_after_reduced_J": red["energy_after_J"].to_numpy()[:n],
+        }
+    )
     table["rel_err_eq27"] = mj["rel_err_eq27"].to_numpy()[:n]
     # The two floors differ (rigid vs soft), so compare the energy dissipated since the start.
     dissipated_mj = E0_mj - table["energy_after_measured_J"]
     table["dissipated_rel_err"] = (
-        (E0_red - table["energy_after_reduced_J"]) - dissipated_mj) / dissipated_mj
+        (E0_red - table["energy_after_reduced_J"]) - dissipated_mj
+    ) / dissipated_mj
     metrics = {
         "impacts": float(len(mj)),
         "reduced_impacts": float(len(red)),
         "energy_after_rel_err_max": float(table["dissipated_rel_err"].abs().max()) if n else np.nan,
         "loss_rel_err_eq27_max": float(table["rel_err_eq27"].abs().max()) if n else np.nan,
-        "impact_time_err_max_ms": 1e3 * float((table["t_reduced_s"] - table["t_measured_s"]).abs().max())
-        if n else np.nan,
+        "impact_time_err_max_ms": 1e3
+        * float((table["t_reduced_s"] - table["t_measured_s"]).abs().max())
+        if n
+        else np.nan,
     }
-    sec = Section(case.name, case.description or case.name,
-                  text=("A welded biped rocking from foot to foot on its two ellipsoidal feet. "
-                        "MuJoCo against the reduced hybrid simulation (rolling by Theorem 1, impact by "
-                        "Eq. 27, foot switch) started from the same state. 'dissipated' is the energy "
-                        "lost since the start, after each impact."))
-    sec.summary = {"kind": case.kind, "profile": prof.name, "metrics": metrics,
-                   "reduced_stop_reason": hy.stop_reason}
-    sec.tables += [("metrics", pd.DataFrame([metrics])), ("energy across impacts", table),
-                   ("per-impact energies (MuJoCo pre-impact state)", mj)]
+    sec = Section(
+        case.name,
+        case.description or case.name,
+        text=(
+            "A welded biped rocking from foot to foot on its two ellipsoidal feet. "
+            "MuJoCo against the reduced hybrid simulation (rolling by Theorem 1, impact by "
+            "Eq. 27, foot switch) started from the same state. 'dissipated' is the energy "
+            "lost since the start, after each impact."
+        ),
+    )
+    sec.summary = {
+        "kind": case.kind,
+        "profile": prof.name,
+        "metrics": metrics,
+        "reduced_stop_reason": hy.stop_reason,
+    }
+    sec.tables += [
+        ("metrics", pd.DataFrame([metrics])),
+        ("energy across impacts", table),
+        ("per-impact energies (MuJoCo pre-impact state)", mj),
+    ]
     path = _fig_path(fig_dir, f"{case.name}_energy.png")
     if path is not None:
         fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-        axs[0].plot(table["impact"], E0_mj - table["energy_after_measured_J"], "ko-", ms=4,
-                    label="MuJoCo")
-        axs[0].plot(table["impact"], E0_red - table["energy_after_reduced_J"], "s--",
-                    color="tab:blue", ms=4, label="reduced hybrid model")
+        axs[0].plot(
+            table["impact"], E0_mj - table["energy_after_measured_J"], "ko-", ms=4, label="MuJoCo"
+        )
+        axs[0].plot(
+            table["impact"],
+            E0_red - table["energy_after_reduced_J"],
+            "s--",
+            color="tab:blue",
+            ms=4,
+            label="reduced hybrid model",
+        )
         axs[0].set_xlabel("impact")
         axs[0].set_ylabel("energy dissipated since the start [J]")
         axs[0].legend(fontsize=8)
@@ -522,7 +685,9 @@ def run_rocking(case: ValidationCase, fig_dir=None, progress=None) -> Section:
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
-        sec.figures.append(("Energy dissipated across impacts and roll rate, reduced vs MuJoCo", path))
+        sec.figures.append(
+            ("Energy dissipated across impacts and roll rate, reduced vs MuJoCo", path)
+        )
     sec.checks = _checks(case, metrics)
     return sec
 
@@ -545,8 +710,13 @@ def run_humanoid_drop(case: ValidationCase, fig_dir=None, progress=None) -> Sect
     qmap = {model.names[j]: float(q_pin[model.joints[j].idx_q]) for j in range(2, model.njoints)}
     sims = {
         "weld": build_humanoid(p["robot"], q=qmap, joints="weld", profile=prof),
-        "position": build_humanoid(p["robot"], q=qmap, joints="position", profile=prof,
-                                   drive=JointDrive(kp=p["kp"], kv=p["kv"])),
+        "position": build_humanoid(
+            p["robot"],
+            q=qmap,
+            joints="position",
+            profile=prof,
+            drive=JointDrive(kp=p["kp"], kv=p["kv"]),
+        ),
     }
     rng = np.random.default_rng(p["seed"])
     sim0 = sims["weld"]
@@ -583,21 +753,27 @@ def run_humanoid_drop(case: ValidationCase, fig_dir=None, progress=None) -> Sect
         "eq26_vs_eq27_max": float(servo["eq26_vs_eq27_twist"].max()),
         "measured_between_fraction": float(between.mean()),
     }
-    sec = Section(case.name, case.description or case.name,
-                  text=(f"{p['robot']} ({p['posture']}) with ellipsoidal soles dropped onto its right "
-                        f"foot {p['count']} times, twice: with every joint welded (exactly locked, "
-                        "hypothesis 2 holds) and with the joints held by position servos (kp "
-                        f"{p['kp']:g} N m/rad, kv {p['kv']:g} N m s/rad). Eq. 27 assumes the joints "
-                        "locked through the impact (Eq. 26); Eq. 17 on the full mass matrix with the "
-                        "contact rows only assumes them free. Eq. 26 vs Eq. 27 is checked on MuJoCo's "
-                        "own mass matrix of the servo model."))
+    sec = Section(
+        case.name,
+        case.description or case.name,
+        text=(
+            f"{p['robot']} ({p['posture']}) with ellipsoidal soles dropped onto its right "
+            f"foot {p['count']} times, twice: with every joint welded (exactly locked, "
+            "hypothesis 2 holds) and with the joints held by position servos (kp "
+            f"{p['kp']:g} N m/rad, kv {p['kv']:g} N m s/rad). Eq. 27 assumes the joints "
+            "locked through the impact (Eq. 26); Eq. 17 on the full mass matrix with the "
+            "contact rows only assumes them free. Eq. 26 vs Eq. 27 is checked on MuJoCo's "
+            "own mass matrix of the servo model."
+        ),
+    )
     sec.summary = {"kind": case.kind, "profile": prof.name, "metrics": metrics}
     sec.tables += [("metrics", pd.DataFrame([metrics])), ("per-impact energies", df)]
     path = _fig_path(fig_dir, f"{case.name}_losses.png")
     if path is not None:
         fig, axs = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-        for ax, (mode, sub) in zip(axs, (("welded joints", weld), ("servo-held joints", servo)),
-                                   strict=True):
+        for ax, (mode, sub) in zip(
+            axs, (("welded joints", weld), ("servo-held joints", servo)), strict=True
+        ):
             x = np.arange(len(sub))
             ax.bar(x - 0.27, sub["energy_lost_measured_J"], 0.27, label="measured in MuJoCo")
             ax.bar(x, sub["energy_lost_eq27_J"], 0.27, label="Eq. 27, locked inertia")

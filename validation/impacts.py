@@ -33,8 +33,14 @@ from mujoco_models.sim_model import SimModel
 from reduced_model.conventions import mujoco_velocity_map
 from reduced_model.impact import ContactRows, impact
 
-__all__ = ["POST_WINDOW_TAUS", "Recording", "record", "find_impacts", "ImpactMeasurement",
-           "measure_impacts"]
+__all__ = [
+    "POST_WINDOW_TAUS",
+    "Recording",
+    "record",
+    "find_impacts",
+    "ImpactMeasurement",
+    "measure_impacts",
+]
 
 POST_WINDOW_TAUS = 4.0
 
@@ -70,8 +76,9 @@ class Recording:
         return pd.DataFrame([mjs.sample(self.sim, self.restore(d, i)) for i in idx])
 
 
-def record(sim: SimModel, data: mujoco.MjData, duration: float, *, ctrl=None,
-           stop=None) -> Recording:
+def record(
+    sim: SimModel, data: mujoco.MjData, duration: float, *, ctrl=None, stop=None
+) -> Recording:
     """Step ``data`` for ``duration`` seconds recording every step. ``ctrl(t, data)`` may set the
     controls; ``stop(t, data)`` may return a reason string to end the run early. A non-finite
     state or a MuJoCo warning also ends it, with the reason."""
@@ -114,11 +121,20 @@ def record(sim: SimModel, data: mujoco.MjData, duration: float, *, ctrl=None,
             if r:
                 reason = r
                 break
-    return Recording(sim, np.array(T), np.array(Q), np.array(V), np.array(C),
-                     {f: np.array(v) for f, v in touch.items()}, reason)
+    return Recording(
+        sim,
+        np.array(T),
+        np.array(Q),
+        np.array(V),
+        np.array(C),
+        {f: np.array(v) for f, v in touch.items()},
+        reason,
+    )
 
 
-def find_impacts(rec: Recording, *, feet=None, min_gap_s: float | None = None) -> list[tuple[str, int, int]]:
+def find_impacts(
+    rec: Recording, *, feet=None, min_gap_s: float | None = None
+) -> list[tuple[str, int, int]]:
     """``(foot, i_pre, i_post)`` for every contact onset of the given feet (default: all), in time
     order. An onset is a step where the foot touches and did not at the previous step; onsets
     closer than ``min_gap_s`` (default: the post window) to the previous onset of the same foot are
@@ -127,7 +143,7 @@ def find_impacts(rec: Recording, *, feet=None, min_gap_s: float | None = None) -
     window = POST_WINDOW_TAUS * tau
     gap = window if min_gap_s is None else min_gap_s
     out = []
-    for f in (feet or list(rec.touching)):
+    for f in feet or list(rec.touching):
         touch = rec.touching[f]
         onsets = np.flatnonzero(touch[1:] & ~touch[:-1]) + 1
         last = -np.inf
@@ -167,8 +183,15 @@ def _tbar(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
     return np.linalg.solve(K, data.qvel)
 
 
-def measure_impact(rec: Recording, foot: str, i_pre: int, i_post: int, *,
-                   restitution: float | None = None, index: int = 0) -> ImpactMeasurement:
+def measure_impact(
+    rec: Recording,
+    foot: str,
+    i_pre: int,
+    i_post: int,
+    *,
+    restitution: float | None = None,
+    index: int = 0,
+) -> ImpactMeasurement:
     """Measured and predicted energy loss of one impact (see the module docstring)."""
     sim = rec.sim
     d = sim.make_data()
@@ -190,22 +213,30 @@ def measure_impact(rec: Recording, foot: str, i_pre: int, i_post: int, *,
     n = M.shape[0]
     if n > 6:
         lock = np.hstack([np.zeros((n - 6, 6)), np.eye(n - 6)])
-        r26 = impact(M, np.vstack([A, lock]), np.concatenate([Tb[:6], np.zeros(n - 6)]),
-                     contacts=rows)
+        r26 = impact(
+            M, np.vstack([A, lock]), np.concatenate([Tb[:6], np.zeros(n - 6)]), contacts=rows
+        )
         eq26_vs_27 = float(np.abs(r26.T_plus[:6] - r27.T_plus).max())
     else:
         eq26_vs_27 = float(np.abs(r17.T_plus - r27.T_plus).max())
-    re = impact(I_locked, A[:, :6], Tb[:6], contacts=rows, restitution=restitution) \
-        if restitution else None
+    re = (
+        impact(I_locked, A[:, :6], Tb[:6], contacts=rows, restitution=restitution)
+        if restitution
+        else None
+    )
     rec.restore(d, i_post)
     ke_post = mjs.kinetic_energy(sim, d)
     e_post = ke_post + mjs.potential_energy(sim, d)
     T_post = _tbar(sim, d)
     lost_meas = e_pre - e_post
     row = {
-        "impact": index, "foot": foot, "t_pre_s": float(rec.t[i_pre]), "t_post_s": float(rec.t[i_post]),
+        "impact": index,
+        "foot": foot,
+        "t_pre_s": float(rec.t[i_pre]),
+        "t_post_s": float(rec.t[i_post]),
         "gap_pre_mm": 1e3 * dist_pre,
-        "kinetic_before_J": ke_pre, "kinetic_after_measured_J": ke_post,
+        "kinetic_before_J": ke_pre,
+        "kinetic_after_measured_J": ke_post,
         "energy_lost_measured_J": lost_meas,
         "energy_lost_eq27_J": r27.energy_lost,
         "energy_lost_eq17_J": r17.energy_lost,
@@ -217,7 +248,8 @@ def measure_impact(rec: Recording, foot: str, i_pre: int, i_post: int, *,
         "twist_err_eq27": float(np.linalg.norm(r27.T_plus - T_post[:6])),
         "twist_norm_after": float(np.linalg.norm(T_post[:6])),
         "potential_before_J": pe_pre,
-        "contact_x_m": float(p_contact[0]), "contact_y_m": float(p_contact[1]),
+        "contact_x_m": float(p_contact[0]),
+        "contact_y_m": float(p_contact[1]),
     }
     if re is not None:
         row["energy_lost_eq27_e_J"] = re.energy_lost

@@ -7,8 +7,14 @@ import pandas as pd
 
 from reduced_model.spatial import so3_log
 
-__all__ = ["orientation_errors", "discrete_frechet", "trail_deviation", "align_in_time",
-           "trajectory_errors", "relative_error"]
+__all__ = [
+    "orientation_errors",
+    "discrete_frechet",
+    "trail_deviation",
+    "align_in_time",
+    "trajectory_errors",
+    "relative_error",
+]
 
 
 def relative_error(measured, predicted) -> float:
@@ -49,7 +55,9 @@ def trail_deviation(trail_ref: np.ndarray, trail_test: np.ndarray) -> dict:
     """Deviation of a contact trail (floor xy, time-aligned samples) from a reference trail."""
     a, b = np.asarray(trail_ref, float), np.asarray(trail_test, float)
     if a.shape != b.shape:
-        raise ValueError(f"trails must be time-aligned with equal shapes, got {a.shape} and {b.shape}")
+        raise ValueError(
+            f"trails must be time-aligned with equal shapes, got {a.shape} and {b.shape}"
+        )
     e = np.linalg.norm(a - b, axis=1)
     return {
         "trail_max_mm": 1e3 * float(e.max()),
@@ -65,8 +73,10 @@ def align_in_time(t_ref: np.ndarray, t_other: np.ndarray, values: np.ndarray) ->
     ``t_ref`` outside ``t_other``'s span is an error, not an extrapolation."""
     t_ref, t_other = np.asarray(t_ref, float), np.asarray(t_other, float)
     if t_ref[0] < t_other[0] - 1e-12 or t_ref[-1] > t_other[-1] + 1e-12:
-        raise ValueError(f"cannot align: reference times [{t_ref[0]}, {t_ref[-1]}] s exceed the other "
-                         f"run's [{t_other[0]}, {t_other[-1]}] s")
+        raise ValueError(
+            f"cannot align: reference times [{t_ref[0]}, {t_ref[-1]}] s exceed the other "
+            f"run's [{t_other[0]}, {t_other[-1]}] s"
+        )
     V = np.asarray(values, float)
     flat = V.reshape(len(t_other), -1)
     out = np.column_stack([np.interp(t_ref, t_other, flat[:, i]) for i in range(flat.shape[1])])
@@ -75,9 +85,11 @@ def align_in_time(t_ref: np.ndarray, t_other: np.ndarray, values: np.ndarray) ->
 
 def trajectory_errors(t, R_ref, R_test, com_ref, com_test, w_ref, w_test) -> pd.DataFrame:
     """Per-sample errors: orientation (geodesic, mrad), CoM position (mm), angular velocity (rad/s)."""
-    return pd.DataFrame({
-        "t_s": np.asarray(t, float),
-        "orientation_err_mrad": 1e3 * orientation_errors(R_ref, R_test),
-        "com_err_mm": 1e3 * np.linalg.norm(np.asarray(com_ref) - np.asarray(com_test), axis=1),
-        "angvel_err_rad_s": np.linalg.norm(np.asarray(w_ref) - np.asarray(w_test), axis=1),
-    })
+    return pd.DataFrame(
+        {
+            "t_s": np.asarray(t, float),
+            "orientation_err_mrad": 1e3 * orientation_errors(R_ref, R_test),
+            "com_err_mm": 1e3 * np.linalg.norm(np.asarray(com_ref) - np.asarray(com_test), axis=1),
+            "angvel_err_rad_s": np.linalg.norm(np.asarray(w_ref) - np.asarray(w_test), axis=1),
+        }
+    )

@@ -17,18 +17,24 @@ import numpy as np  # noqa: E402
 from reduced_model import design  # noqa: E402
 
 
-def run_design_study(setup: design.Section5Setup | None = None, *, reproduce: bool = True,
-                     out_dir: str | Path | None = None, progress=None) -> dict:
+def run_design_study(
+    setup: design.Section5Setup | None = None,
+    *,
+    reproduce: bool = True,
+    out_dir: str | Path | None = None,
+    progress=None,
+) -> dict:
     """Run the whole study; write figures and tables to ``out_dir`` if given; return a summary."""
     say = progress or (lambda msg: None)
     setup = setup or design.default_setup()
     ev = design.Evaluator(setup)
     t_all = time.perf_counter()
-    say(f"sweep {setup.grid[0]} x {setup.grid[1]} (fast path, {setup.method}, {setup.n_steps} steps)")
+    say(
+        f"sweep {setup.grid[0]} x {setup.grid[1]} (fast path, {setup.method}, {setup.n_steps} steps)"
+    )
     sw = design.sweep(setup, ev)
     best = sw.best()
     x0 = np.array([best["width_m"], best["speed_rad_s"]])
-    n_after_sweep = ev.n_rollouts
     newton = design.newton_solve(setup, x0, evaluator=ev)
     t_sweep_opt = time.perf_counter() - t_all
     say(f"Newton: d = {newton.d:.3g} m after {newton.n_rollouts} rollouts")
@@ -79,23 +85,28 @@ def run_design_study(setup: design.Section5Setup | None = None, *, reproduce: bo
             "trail_min_y_m": float(trail_opt[:, 1].min()),
             "trail_max_y_m": float(trail_opt[:, 1].max()),
         },
-        "paper_optimum": {"width_m": design.PAPER_OPTIMUM[0], "speed_rad_s": design.PAPER_OPTIMUM[1]},
+        "paper_optimum": {
+            "width_m": design.PAPER_OPTIMUM[0],
+            "speed_rad_s": design.PAPER_OPTIMUM[1],
+        },
     }
     repro = None
     if reproduce:
         say("reproduction study: searching gamma and beta for the paper's optimum")
-        repro = design.reproduce_paper_optimum(setup, evaluator=design.Evaluator(setup),
-                                               pitch_values_deg=np.arange(-30.0, -4.9, 5.0))
+        repro = design.reproduce_paper_optimum(
+            setup, evaluator=design.Evaluator(setup), pitch_values_deg=np.arange(-30.0, -4.9, 5.0)
+        )
         summary["reproduction"] = json.loads(repro.to_json(orient="records"))
         solved = repro[repro["solved"] & repro.get("lands_on_paper_optimum", False)]
         if len(solved):
             # the solution closest to this setup's own gamma and beta
-            dist = np.hypot(solved["roll_deg"] - setup.gamma_deg[0],
-                            solved["pitch_deg"] - setup.gamma_deg[1]) + np.abs(
-                solved["beta_deg"] - setup.beta_deg)
+            dist = np.hypot(
+                solved["roll_deg"] - setup.gamma_deg[0], solved["pitch_deg"] - setup.gamma_deg[1]
+            ) + np.abs(solved["beta_deg"] - setup.beta_deg)
             pick = solved.loc[dist.idxmin()]
-            summary["reproduction_pick"] = {k: (v.item() if hasattr(v, "item") else v)
-                                            for k, v in pick.to_dict().items()}
+            summary["reproduction_pick"] = {
+                k: (v.item() if hasattr(v, "item") else v) for k, v in pick.to_dict().items()
+            }
     summary["wall_s"] = time.perf_counter() - t_all
     if out_dir is not None:
         out = Path(out_dir)
@@ -108,10 +119,17 @@ def run_design_study(setup: design.Section5Setup | None = None, *, reproduce: bo
             s2 = replace(setup, gamma_deg=(p["roll_deg"], p["pitch_deg"]), beta_deg=p["beta_deg"])
             ev2 = design.Evaluator(s2)
             sw2 = design.sweep(s2, ev2)
-            nt2 = design.newton_solve(s2, [sw2.best()["width_m"], sw2.best()["speed_rad_s"]],
-                                      evaluator=ev2)
-            fig_trails(s2, ev2, sw2, nt2, out / "section5_reproduction_trails.png",
-                       title="gamma, beta found so that the optimum is the paper's")
+            nt2 = design.newton_solve(
+                s2, [sw2.best()["width_m"], sw2.best()["speed_rad_s"]], evaluator=ev2
+            )
+            fig_trails(
+                s2,
+                ev2,
+                sw2,
+                nt2,
+                out / "section5_reproduction_trails.png",
+                title="gamma, beta found so that the optimum is the paper's",
+            )
         (out / "section5_summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return summary
 
@@ -124,11 +142,21 @@ def fig_trails(setup, ev, sw, opt, path, title=None):
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for j in range(dense.trail.shape[1]):
         ok = np.isnan(dense.left_surface_at[j])
-        ax.plot(dense.trail[:, j, 0], dense.trail[:, j, 1], color="0.15" if ok else "tab:red",
-                lw=0.35, alpha=0.6 if ok else 0.4)
+        ax.plot(
+            dense.trail[:, j, 0],
+            dense.trail[:, j, 1],
+            color="0.15" if ok else "tab:red",
+            lw=0.35,
+            alpha=0.6 if ok else 0.4,
+        )
     tr = design._trail(setup, ev, opt.x, n_steps=100)
-    ax.plot(tr[:, 0], tr[:, 1], color="#7fd3ff", lw=3,
-            label=f"optimum 2r_y = {opt.x[0]:.4f} m, |w| = {opt.x[1]:.4f} rad/s, d = {opt.d:.1e} m")
+    ax.plot(
+        tr[:, 0],
+        tr[:, 1],
+        color="#7fd3ff",
+        lw=3,
+        label=f"optimum 2r_y = {opt.x[0]:.4f} m, |w| = {opt.x[1]:.4f} rad/s, d = {opt.d:.1e} m",
+    )
     ax.plot(*setup.target, "*", color="tab:green", ms=14, label="r_0,des")
     ax.plot(0, 0, "ko", ms=4)
     ax.set_xlabel("x on the floor [m] (forward)")
@@ -136,8 +164,12 @@ def fig_trails(setup, ev, sw, opt, path, title=None):
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower left", fontsize=8)
-    ax.set_title(title or f"Section V sweep: 2r_y in {list(setup.width_range)} m, |w_init| in "
-                 f"{list(setup.speed_range)} rad/s ({nw} x {ns} trails)", fontsize=9)
+    ax.set_title(
+        title
+        or f"Section V sweep: 2r_y in {list(setup.width_range)} m, |w_init| in "
+        f"{list(setup.speed_range)} rad/s ({nw} x {ns} trails)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -152,8 +184,12 @@ def fig_map(setup, sw, newton, sd, path):
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     cs = ax.contourf(W, S, np.log10(np.where(valid, d, np.nan)), levels=20, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="log10 d [m]")
-    ax.plot(*sd.path.T, ".-", color="w", ms=3, lw=0.8, label=f"steepest descent ({sd.n_iterations} it.)")
-    ax.plot(*newton.path.T, "o-", color="tab:red", ms=4, label=f"Newton ({newton.n_iterations} it.)")
+    ax.plot(
+        *sd.path.T, ".-", color="w", ms=3, lw=0.8, label=f"steepest descent ({sd.n_iterations} it.)"
+    )
+    ax.plot(
+        *newton.path.T, "o-", color="tab:red", ms=4, label=f"Newton ({newton.n_iterations} it.)"
+    )
     ax.plot(*design.PAPER_OPTIMUM, "x", color="tab:orange", ms=10, mew=2, label="paper's optimum")
     ax.set_xlabel("foot width 2r_y [m]")
     ax.set_ylabel("|w_init| [rad/s]")

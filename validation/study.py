@@ -38,8 +38,13 @@ class Check:
         return v <= self.bound if self.kind == "<=" else v >= self.bound
 
     def as_row(self) -> dict:
-        return {"check": self.name, "value": float(self.value), "bound": f"{self.kind} {self.bound:g}",
-                "unit": self.unit, "passed": self.passed}
+        return {
+            "check": self.name,
+            "value": float(self.value),
+            "bound": f"{self.kind} {self.bound:g}",
+            "unit": self.unit,
+            "passed": self.passed,
+        }
 
 
 @dataclass

@@ -7,13 +7,22 @@ import sys
 
 
 def register(sub) -> None:
-    p = sub.add_parser("design", help="Section V: sweep foot width and initial speed, optimise, "
-                       "reproduce the paper's optimum")
-    p.add_argument("--robot", default=None, help="robot whose torso + stance leg is the body "
-                   "(default: g1)")
+    p = sub.add_parser(
+        "design",
+        help="Section V: sweep foot width and initial speed, optimise, "
+        "reproduce the paper's optimum",
+    )
+    p.add_argument(
+        "--robot", default=None, help="robot whose torso + stance leg is the body (default: g1)"
+    )
     p.add_argument("--posture", default=None, help="posture of that robot (default: neutral)")
-    p.add_argument("--gamma", nargs=2, type=float, metavar=("ROLL", "PITCH"),
-                   help="initial orientation Rx(roll) Ry(pitch), degrees")
+    p.add_argument(
+        "--gamma",
+        nargs=2,
+        type=float,
+        metavar=("ROLL", "PITCH"),
+        help="initial orientation Rx(roll) Ry(pitch), degrees",
+    )
     p.add_argument("--beta", type=float, help="direction of the initial angular velocity, degrees")
     p.add_argument("--grid", nargs=2, type=int, metavar=("NW", "NS"), help="sweep grid size")
     p.add_argument("--no-reproduce", action="store_true", help="skip the reproduction study")
@@ -39,33 +48,47 @@ def run(args) -> int:
         kw["grid"] = tuple(args.grid)
     setup = default_setup(**kw)
     progress = None if args.json else (lambda m: print(f"  .. {m}", file=sys.stderr))
-    s = run_design_study(setup, reproduce=not args.no_reproduce, out_dir=args.out,
-                         progress=progress)
+    s = run_design_study(
+        setup, reproduce=not args.no_reproduce, out_dir=args.out, progress=progress
+    )
     if args.json:
         print(json.dumps(s, indent=2, default=float))
         return 0
     st, sw, o = s["setup"], s["sweep"], s["optimum"]
     print(f"body: {st['body_source']}")
     print(f"      mass {st['mass_kg']:.3f} kg, CoM {[round(c, 4) for c in st['com_m']]} m")
-    print(f"gamma (roll, pitch) = {st['gamma_deg']} deg, beta = {st['beta_deg']} deg; "
-          f"foot 2r_x = {st['foot_length_m']} m, 2r_z = {st['foot_height_m']} m")
-    print(f"sweep {st['grid'][0]}x{st['grid'][1]}: best grid point 2r_y = {sw['best_width_m']:.4f} m, "
-          f"|w| = {sw['best_speed_rad_s']:.4f} rad/s, d = {sw['best_d_m']:.3e} m "
-          f"({sw['valid_fraction']:.0%} of trails stay on the foot; {sw['wall_s']:.3f} s)")
+    print(
+        f"gamma (roll, pitch) = {st['gamma_deg']} deg, beta = {st['beta_deg']} deg; "
+        f"foot 2r_x = {st['foot_length_m']} m, 2r_z = {st['foot_height_m']} m"
+    )
+    print(
+        f"sweep {st['grid'][0]}x{st['grid'][1]}: best grid point 2r_y = {sw['best_width_m']:.4f} m, "
+        f"|w| = {sw['best_speed_rad_s']:.4f} rad/s, d = {sw['best_d_m']:.3e} m "
+        f"({sw['valid_fraction']:.0%} of trails stay on the foot; {sw['wall_s']:.3f} s)"
+    )
     for key in ("steepest_descent", "newton"):
         r = s[key]
-        print(f"{r['method']:>17}: 2r_y = {r['width_m']:.6f} m, |w| = {r['speed_rad_s']:.6f} rad/s, "
-              f"d = {r['d_m']:.3e} m, {r['iterations']} iterations, {r['rollouts']} rollouts")
-    print(f"optimum {'inside' if o['interior'] else 'OUTSIDE'} the sweep box; reference integrator "
-          f"d = {o['d_reference_m']:.3e} m ({o['reference_stop_reason']}); trail bends to "
-          f"y = {o['trail_min_y_m'] * 1000:.1f} mm and returns")
+        print(
+            f"{r['method']:>17}: 2r_y = {r['width_m']:.6f} m, |w| = {r['speed_rad_s']:.6f} rad/s, "
+            f"d = {r['d_m']:.3e} m, {r['iterations']} iterations, {r['rollouts']} rollouts"
+        )
+    print(
+        f"optimum {'inside' if o['interior'] else 'OUTSIDE'} the sweep box; reference integrator "
+        f"d = {o['d_reference_m']:.3e} m ({o['reference_stop_reason']}); trail bends to "
+        f"y = {o['trail_min_y_m'] * 1000:.1f} mm and returns"
+    )
     print(f"sweep + Newton wall time {s['sweep_plus_newton_wall_s']:.3f} s")
     if "reproduction" in s:
         print("reproduction of the paper's optimum (2r_y = 0.274 m, |w| = 1.22 rad/s):")
         for r in s["reproduction"]:
-            tail = (f"-> optimum lands on the paper's: {r.get('lands_on_paper_optimum')}"
-                    if r["solved"] else f"({r['message']})")
-            print(f"   pitch {r['pitch_deg']:6.1f}: roll {r['roll_deg']:8.3f}, beta {r['beta_deg']:8.3f} deg, "
-                  f"d at paper's optimum {r['d_at_paper_optimum_m']:.2e} m {tail}")
+            tail = (
+                f"-> optimum lands on the paper's: {r.get('lands_on_paper_optimum')}"
+                if r["solved"]
+                else f"({r['message']})"
+            )
+            print(
+                f"   pitch {r['pitch_deg']:6.1f}: roll {r['roll_deg']:8.3f}, beta {r['beta_deg']:8.3f} deg, "
+                f"d at paper's optimum {r['d_at_paper_optimum_m']:.2e} m {tail}"
+            )
     print(f"wrote figures and tables to {args.out}/")
     return 0

@@ -120,11 +120,13 @@ def register(subparsers) -> None:
     )
     p.add_argument("robot", help="robot name (see `testbed robots`)")
     p.add_argument(
-        "--posture", default="neutral",
+        "--posture",
+        default="neutral",
         help="named posture: neutral, bent-knees or an SRDF posture such as half-sitting",
     )
     p.add_argument(
-        "--frame", default="base",
+        "--frame",
+        default="base",
         help="frame to express the inertia in: base, com, world or any model frame name",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
