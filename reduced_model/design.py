@@ -201,7 +201,7 @@ class Evaluator:
         if np.any(inside):
             res = self.rollouts(x[inside, 0], x[inside, 1], setup=s)
             r[inside] = res.final_contact - np.asarray(s.target)
-            ok[inside] = np.isnan(res.left_surface_at)
+            ok[inside] = res.valid
         return r, ok
 
 
@@ -234,7 +234,8 @@ def sweep(setup: Section5Setup, evaluator: Evaluator | None = None, *,
     d = np.linalg.norm(end - np.asarray(setup.target), axis=1)
     tab = pd.DataFrame({
         "width_m": W, "speed_rad_s": S, "end_x_m": end[:, 0], "end_y_m": end[:, 1], "d_m": d,
-        "valid": np.isnan(res.left_surface_at), "left_surface_at_s": res.left_surface_at,
+        "valid": res.valid, "left_surface_at_s": res.left_surface_at,
+        "lift_off_at_s": res.lift_off_at,
         "min_y_m": res.trail[:, :, 1].min(axis=0), "max_y_m": res.trail[:, :, 1].max(axis=0),
     })
     return SweepResult(tab, res.trail, res.t, wall)
@@ -312,42 +313,44 @@ def newton_solve(setup: Section5Setup, x0, *, tol: float = 1e-9, max_iter: int =
                  evaluator: Evaluator | None = None) -> OptimResult:
     """Newton's method on the square system ``r_0(t_step; width, speed) = r_0,des`` (two equations,
     two unknowns, so ``d = 0`` is attainable) with a forward-difference Jacobian and step halving.
-    Every iteration is one batched call of 3 rollouts."""
+
+    Each trial point is simulated together with its two forward-difference neighbours (one batched
+    call of 3 rollouts), so an accepted step already carries the Jacobian for the next iteration:
+    a full Newton step costs 3 rollouts, and step halving only adds calls when a step fails."""
     ev = evaluator or Evaluator(setup)
     n0 = ev.n_rollouts
     t0 = time.perf_counter()
     x = np.asarray(x0, dtype=float)
-    path, dpath = [x.copy()], []
-    converged, msg = False, f"stopped after {max_iter} iterations"
-    for it in range(max_iter):
-        r, J, _ = _jacobian(ev, setup, x)
-        d = float(np.linalg.norm(r))
-        dpath.append(d)
-        if d <= tol:
-            converged, msg = True, f"d <= {tol:g} m after {it} iterations"
-            break
+    path = [x.copy()]
+    r, J, _ = _jacobian(ev, setup, x)
+    d = float(np.linalg.norm(r))
+    dpath = [d]
+    # Trust region: at most a quarter of the sweep box per iteration, so a poor linearisation
+    # far from the root cannot throw the iterate to another root or out of the domain.
+    box = np.array([np.diff(setup.width_range)[0], np.diff(setup.speed_range)[0]])
+    converged = d <= tol
+    msg = (f"d <= {tol:g} m after 0 iterations" if converged
+           else f"stopped after {max_iter} iterations")
+    for it in range(0 if converged else max_iter):
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
             msg = "singular Jacobian"
             break
-        # Trust region: at most a quarter of the sweep box per iteration, so a poor linearisation
-        # far from the root cannot throw the iterate to another root or out of the domain.
-        box = np.array([np.diff(setup.width_range)[0], np.diff(setup.speed_range)[0]])
         step *= min(1.0, 0.25 / max(np.abs(step / box).max(), 1e-300))
-        # Step halving, all candidates in one batched call.
-        fr = 0.5 ** np.arange(6)
-        X = x + fr[:, None] * step
-        rr, ok = ev.residuals(X, setup)
-        dd = np.where(ok, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
-        i = int(np.argmax(dd < d)) if np.any(dd < d) else -1
-        if i < 0:
+        for frac in 0.5 ** np.arange(6):  # step halving
+            xt = x + frac * step
+            rt, Jt, okt = _jacobian(ev, setup, xt)
+            dt = float(np.linalg.norm(rt)) if okt and np.all(np.isfinite(rt)) else np.inf
+            if dt < d:
+                break
+        else:
             msg = f"no decrease along the Newton step at iteration {it}"
             break
-        x = X[i]
+        x, r, J, d = xt, rt, Jt, dt
         path.append(x.copy())
-        if dd[i] <= tol:
-            dpath.append(float(dd[i]))
+        dpath.append(d)
+        if d <= tol:
             converged, msg = True, f"d <= {tol:g} m after {it + 1} iterations"
             break
     return OptimResult("Newton", x, dpath[-1], np.array(path), np.array(dpath),

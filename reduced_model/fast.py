@@ -8,8 +8,9 @@ the foot's placement are shared.
 
 Integrators: classical RK4 and the 12-stage 8th-order method of Dormand and Prince (the DOP853
 tableau, used with a fixed step). With no error control there are no events; instead every step
-records whether the contact is still on the usable surface, and a rollout that leaves it is
-flagged with the time it did.
+records whether the contact is still on the usable surface and whether the floor still pushes
+(normal contact force >= 0, Eq. 37), and a rollout that leaves the surface or lifts off is frozen
+and flagged with the (step-resolution) time it did, as the reference path stops at those events.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 from . import _batch as B
 from .body import GRAVITY, RigidBody
 from .foot import EllipsoidFoot
-from .rolling import n_rolling_dofs, rolling_rhs, rolling_terms
+from .rolling import contact_wrench, n_rolling_dofs, rolling_rhs, rolling_terms
 
 __all__ = ["BatchedEllipsoidFoot", "BatchResult", "batched_rollout", "batched_initial_states"]
 
@@ -65,19 +66,26 @@ METHODS = {"rk4": _RK4, "rk8": _DOP853}
 @dataclass
 class BatchResult:
     """Final states ``y`` (N, 9+k), per-step contact trail ``trail`` (n_steps+1, N, 2) on the floor,
-    ``t`` the step times, ``left_surface_at`` (N,) the first time the contact left the usable
-    surface (``nan`` if never) and the number of right-hand-side evaluations (each one call over
-    the whole batch)."""
+    ``t`` the step times, ``left_surface_at`` (N,) the first step time at which the contact was
+    off the usable surface, ``lift_off_at`` (N,) the first step time at which the normal contact
+    force was negative (``nan`` if never), and the number of right-hand-side evaluations (each one
+    call over the whole batch)."""
 
     t: np.ndarray
     y: np.ndarray
     trail: np.ndarray
     left_surface_at: np.ndarray
+    lift_off_at: np.ndarray
     n_rhs: int
 
     @property
     def final_contact(self) -> np.ndarray:
         return self.trail[-1]
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(N,) True where the rollout stayed within the model's assumptions for the duration."""
+        return np.isnan(self.left_surface_at) & np.isnan(self.lift_off_at)
 
 
 def batched_initial_states(body: RigidBody, foot: EllipsoidFoot, orientation, angular_velocity,
@@ -136,10 +144,18 @@ def batched_rollout(
     N = y.shape[0]
     trail = np.empty((n_steps + 1, N, 2))
     left = np.full(N, np.nan)
+    lift = np.full(N, np.nan)
     n_rhs = 0
 
+    def terms(yy, ft):
+        return rolling_terms(yy, I, m, c, ft, k, g=g)
+
     def f(yy, ft):
-        return rolling_rhs(rolling_terms(yy, I, m, c, ft, k, g=g), yy)
+        return rolling_rhs(terms(yy, ft), yy)
+
+    def lifted(tm):
+        # Eq. (37): the floor's force on the body, world z; negative = the floor would have to pull
+        return B.matvec(tm.R, contact_wrench(tm, I)[:, 3:])[:, 2] < 0
 
     def contact_and_margin(yy, ft):
         R = B.quat_to_matrix(yy[:, 0:4])
@@ -155,10 +171,22 @@ def batched_rollout(
     ft = foot if len(active) == N else _subset(foot, active)
     for step in range(n_steps):
         ya = y[active]
+        tm = terms(ya, ft)  # the first stage, also used for the lift-off check at this step's start
+        up = lifted(tm)
+        if np.any(up):
+            lift[active[up]] = step * h
+            active = active[~up]
+            if len(active) == 0:
+                trail[step + 1:] = trail[step]
+                break
+            ft = _subset(foot, active)
+            ya = y[active]
+            tm = terms(ya, ft)
+            n_rhs += 1
         K = np.empty((s,) + ya.shape)
-        for i in range(s):
-            yi = ya + h * np.tensordot(A[i, :i], K[:i], axes=(0, 0)) if i else ya
-            K[i] = f(yi, ft)
+        K[0] = rolling_rhs(tm, ya)
+        for i in range(1, s):
+            K[i] = f(ya + h * np.tensordot(A[i, :i], K[:i], axes=(0, 0)), ft)
         n_rhs += s
         ya = ya + h * np.tensordot(b, K, axes=(0, 0))
         y[active] = ya
@@ -172,4 +200,8 @@ def batched_rollout(
                 trail[step + 2:] = trail[step + 1]
                 break
             ft = _subset(foot, active)
-    return BatchResult(np.linspace(0.0, duration, n_steps + 1), y, trail, left, n_rhs)
+    else:
+        up = lifted(terms(y[active], ft))
+        n_rhs += 1
+        lift[active[up]] = duration
+    return BatchResult(np.linspace(0.0, duration, n_steps + 1), y, trail, left, lift, n_rhs)

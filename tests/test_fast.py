@@ -48,16 +48,35 @@ def test_fast_path_matches_reference(spin, method, n_steps, tol):
         np.testing.assert_allclose(res.y[i, 9:], ref.y[-1, 9:], rtol=0, atol=100 * tol)
 
 
-def test_rollout_that_leaves_the_foot_is_frozen_and_flagged():
-    foot = BatchedEllipsoidFoot([[0.15, 0.05, 0.025], [0.15, 0.137, 0.025]], center=[0, 0, 0.025])
+@pytest.mark.parametrize("max_tilt_deg", [75.0, 10.0])
+def test_rollout_that_leaves_the_foot_or_lifts_off_is_frozen_and_flagged(max_tilt_deg):
+    """A body tipping over sideways: with the whole foot usable the floor would have to pull
+    (lift-off) before the contact leaves the surface; with 10 deg usable it leaves the surface
+    first. The fast path flags the same event as the reference path, within one step, and freezes
+    the trail there."""
+    semi = [[0.15, 0.05, 0.025], [0.15, 0.137, 0.025]]
+    foot = BatchedEllipsoidFoot(semi, center=[0, 0, 0.025], max_tilt_deg=max_tilt_deg)
     body = RigidBody(30.0, [0, 0.0, 0.9], np.diag([3.0, 2.8, 0.5]))
     q = quat_from_axis_angle([1, 0, 0], 0.05)
     y0 = batched_initial_states(body, foot, q, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    h = 0.01
     res = batched_rollout(body, foot, y0, duration=2.0, n_steps=200)
-    assert not np.isnan(res.left_surface_at[0])
-    t_left = res.left_surface_at[0]
-    k = int(round(t_left / 0.01))
-    assert np.all(res.trail[k:, 0] == res.trail[k, 0])
+    assert not res.valid[0]
+    for i in range(2):
+        b = RigidBody(body.mass, body.com, body.J_com, {
+            "r": EllipsoidFoot(semi[i], [0, 0, 0.025], max_tilt_deg=max_tilt_deg, name="r")})
+        yi = initial_state(b, "r", q, [0, 0, 0], spin="no_spin", contact=[0, 0])
+        ref = simulate_rolling(b, "r", yi, spin="no_spin", duration=2.0, max_lean_deg=89.0)
+        flags = {"left_usable_surface": res.left_surface_at[i], "lift_off": res.lift_off_at[i]}
+        if ref.stop_reason == "duration":
+            assert res.valid[i]
+            continue
+        assert ref.stop_reason in flags, ref.stop_reason
+        t_flag = flags.pop(ref.stop_reason)
+        assert ref.stop_time <= t_flag <= ref.stop_time + h + 1e-12
+        assert all(np.isnan(v) for v in flags.values())
+        k = int(round(t_flag / h))
+        assert np.all(res.trail[k:, i] == res.trail[k, i])
 
 
 def test_fast_path_errors():

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 
 import mujoco
 import numpy as np
@@ -76,10 +75,6 @@ def test_unknown_names_list_valid_ones():
     assert {"section5", "biped", "biped-locked", "talos", "g1"} <= set(model_names())
 
 
-@pytest.mark.skipif(
-    os.environ.get("MUJOCO_GL") not in ("egl", "osmesa") and "DISPLAY" not in os.environ,
-    reason="offscreen rendering needs MUJOCO_GL=egl (or osmesa) or a display",
-)
 def test_render_png(tmp_path):
     from PIL import Image
 

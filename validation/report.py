@@ -444,4 +444,6 @@ def build_report(out_dir: str | Path = "reports", *, progress=None, sections=Non
 
 
 #: Studies from other modules that join the report: (key, module, function(fig_dir, progress)).
-EXTRA_SECTIONS: list[tuple[str, str, str]] = []
+EXTRA_SECTIONS: list[tuple[str, str, str]] = [
+    ("bench", "validation.bench", "bench_section"),
+]

@@ -141,7 +141,7 @@ def fig_trails(setup, ev, sw, opt, path, title=None):
     dense = ev.rollouts(W, S, n_steps=50, setup=setup)
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for j in range(dense.trail.shape[1]):
-        ok = np.isnan(dense.left_surface_at[j])
+        ok = dense.valid[j]  # neither left the usable surface nor lifted off
         ax.plot(
             dense.trail[:, j, 0],
             dense.trail[:, j, 1],
