@@ -10,7 +10,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import validation.cli
 from reduced_model.conventions import inertia_from_pinocchio, pinocchio_velocity_map
 from reduced_model.inertia import decompose_inertia, transform_inertia
 from reduced_model.robots import (
@@ -237,14 +236,6 @@ def test_results_are_deterministic():
 # ---------------------------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------------------------
-
-
-@pytest.fixture(autouse=True)
-def only_foundation_commands(monkeypatch, request):
-    """Build the parser with this issue's subcommands only, so that these tests do not depend on
-    subcommand modules owned by other issues (``validation.cli.COMMANDS`` lists them all)."""
-    if "cli" in request.node.name:
-        monkeypatch.setattr(validation.cli, "COMMANDS", ["robots", "inertia"])
 
 
 def test_cli_robots_lists_every_robot(capsys):
