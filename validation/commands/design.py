@@ -64,7 +64,8 @@ def run(args) -> int:
     print(
         f"sweep {st['grid'][0]}x{st['grid'][1]}: best grid point 2r_y = {sw['best_width_m']:.4f} m, "
         f"|w| = {sw['best_speed_rad_s']:.4f} rad/s, d = {sw['best_d_m']:.3e} m "
-        f"({sw['valid_fraction']:.0%} of trails stay on the foot; {sw['wall_s']:.3f} s)"
+        f"({sw['valid_fraction']:.0%} of trails stay within the model: on the foot, no lift-off; "
+        f"{sw['wall_s']:.3f} s)"
     )
     for key in ("steepest_descent", "newton"):
         r = s[key]
