@@ -35,22 +35,25 @@ CASES_DIR = Path(__file__).with_name("cases")
 #: A parameter spec maps a key to (type, default, constraint); type is one of "number", "integer",
 #: "string", "vector2", "vector3", "table", "boolean"; constraint is None, "positive",
 #: "nonnegative", "increasing_positive" (a range), "robot" (a robot name) or a tuple of choices.
+#: Metrics of every reduced-vs-MuJoCo roll comparison (harness.compare_roll).
+ROLL_METRICS = (
+    "trail_max_mm",
+    "trail_rms_mm",
+    "trail_end_mm",
+    "trail_frechet_mm",
+    "orientation_max_mrad",
+    "com_max_mm",
+    "angvel_max_rad_s",
+    "energy_drift_mujoco_mJ",
+    "slip_max_mm_s",
+    "penetration_max_um",
+    "reduced_energy_drift_rel",
+)
+
 KINDS: dict[str, tuple[dict, tuple[str, ...]]] = {
     "roll": (
         {"body_origin": ("string", "as_given", ("as_given", "com"))},
-        (
-            "trail_max_mm",
-            "trail_rms_mm",
-            "trail_end_mm",
-            "trail_frechet_mm",
-            "orientation_max_mrad",
-            "com_max_mm",
-            "angvel_max_rad_s",
-            "energy_drift_mujoco_mJ",
-            "slip_max_mm_s",
-            "penetration_max_um",
-            "reduced_energy_drift_rel",
-        ),
+        ROLL_METRICS,
     ),
     "section5_optimum": (
         {
@@ -59,21 +62,7 @@ KINDS: dict[str, tuple[dict, tuple[str, ...]]] = {
             "gamma_deg": ("vector2", None, None),
             "beta_deg": ("number", None, None),
         },
-        (
-            "trail_max_mm",
-            "trail_rms_mm",
-            "trail_end_mm",
-            "trail_frechet_mm",
-            "orientation_max_mrad",
-            "com_max_mm",
-            "angvel_max_rad_s",
-            "energy_drift_mujoco_mJ",
-            "slip_max_mm_s",
-            "penetration_max_um",
-            "reduced_energy_drift_rel",
-            "d_reduced_m",
-            "d_mujoco_mm",
-        ),
+        (*ROLL_METRICS, "d_reduced_m", "d_mujoco_mm"),
     ),
     "drops": (
         {
