@@ -101,12 +101,17 @@ class Section5Setup:
         if np.any(width <= 0):
             raise ValueError(f"foot width must be > 0, got {width[width <= 0].tolist()}")
         n = len(width)
-        return np.stack([np.full(n, self.foot_length / 2), width / 2,
-                         np.full(n, self.foot_height / 2)], axis=1)
+        return np.stack(
+            [np.full(n, self.foot_length / 2), width / 2, np.full(n, self.foot_height / 2)], axis=1
+        )
 
     def foot(self, width: float) -> EllipsoidFoot:
-        return EllipsoidFoot(self.semi_axes(width)[0], [0, 0, self.foot_height / 2],
-                             max_tilt_deg=self.max_tilt_deg, name="right")
+        return EllipsoidFoot(
+            self.semi_axes(width)[0],
+            [0, 0, self.foot_height / 2],
+            max_tilt_deg=self.max_tilt_deg,
+            name="right",
+        )
 
     def rigid_body(self, width: float) -> RigidBody:
         """The body with its foot of the given width attached (for the reference path, MuJoCo)."""
@@ -133,8 +138,10 @@ def section5_body(robot: str = "talos", posture: str = "half-sitting") -> tuple[
     I = torso_and_stance_leg_inertia(rob, q, stance="right")
     d = decompose_inertia(I)
     body = RigidBody(d.mass, d.com, d.J_com, name=f"{robot}_torso_right_leg")
-    src = (f"example-robot-data {robot}, posture {rob.posture_name(posture)!r}: locked inertia (Eq. 2) "
-           f"of every body except the left leg, in frame {rob.spec.right_foot!r}")
+    src = (
+        f"example-robot-data {robot}, posture {rob.posture_name(posture)!r}: locked inertia (Eq. 2) "
+        f"of every body except the left leg, in frame {rob.spec.right_foot!r}"
+    )
     return body, src
 
 
@@ -175,12 +182,23 @@ class Evaluator:
         speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
         widths, speeds = np.broadcast_arrays(widths, speeds)
         t0 = time.perf_counter()
-        foot = BatchedEllipsoidFoot(s.semi_axes(widths), [0, 0, s.foot_height / 2],
-                                    max_tilt_deg=s.max_tilt_deg, name="right")
+        foot = BatchedEllipsoidFoot(
+            s.semi_axes(widths),
+            [0, 0, s.foot_height / 2],
+            max_tilt_deg=s.max_tilt_deg,
+            name="right",
+        )
         w = speeds[:, None] * s.direction
         y0 = batched_initial_states(s.body, foot, s.orientation, w, spin="no_spin")
-        res = batched_rollout(s.body, foot, y0, spin="no_spin", duration=s.t_step,
-                              n_steps=n_steps or s.n_steps, method=s.method)
+        res = batched_rollout(
+            s.body,
+            foot,
+            y0,
+            spin="no_spin",
+            duration=s.t_step,
+            n_steps=n_steps or s.n_steps,
+            method=s.method,
+        )
         self.wall_s += time.perf_counter() - t0
         self.n_rollouts += len(widths)
         self.n_batches += 1
@@ -219,25 +237,35 @@ class SweepResult:
         return valid.loc[valid["d_m"].idxmin()]
 
 
-def sweep(setup: Section5Setup, evaluator: Evaluator | None = None, *,
-          trail_steps: int | None = None) -> SweepResult:
+def sweep(
+    setup: Section5Setup, evaluator: Evaluator | None = None, *, trail_steps: int | None = None
+) -> SweepResult:
     """The parameter sweep of Fig. 4 over ``grid`` points of (foot width, initial speed)."""
     ev = evaluator or Evaluator(setup)
     nw, ns = setup.grid
-    W, S = np.meshgrid(np.linspace(*setup.width_range, nw), np.linspace(*setup.speed_range, ns),
-                       indexing="ij")
+    W, S = np.meshgrid(
+        np.linspace(*setup.width_range, nw), np.linspace(*setup.speed_range, ns), indexing="ij"
+    )
     W, S = W.ravel(), S.ravel()
     t0 = time.perf_counter()
     res = ev.rollouts(W, S, n_steps=trail_steps, setup=setup)
     wall = time.perf_counter() - t0
     end = res.final_contact
     d = np.linalg.norm(end - np.asarray(setup.target), axis=1)
-    tab = pd.DataFrame({
-        "width_m": W, "speed_rad_s": S, "end_x_m": end[:, 0], "end_y_m": end[:, 1], "d_m": d,
-        "valid": res.valid, "left_surface_at_s": res.left_surface_at,
-        "lift_off_at_s": res.lift_off_at,
-        "min_y_m": res.trail[:, :, 1].min(axis=0), "max_y_m": res.trail[:, :, 1].max(axis=0),
-    })
+    tab = pd.DataFrame(
+        {
+            "width_m": W,
+            "speed_rad_s": S,
+            "end_x_m": end[:, 0],
+            "end_y_m": end[:, 1],
+            "d_m": d,
+            "valid": res.valid,
+            "left_surface_at_s": res.left_surface_at,
+            "lift_off_at_s": res.lift_off_at,
+            "min_y_m": res.trail[:, :, 1].min(axis=0),
+            "max_y_m": res.trail[:, :, 1].max(axis=0),
+        }
+    )
     return SweepResult(tab, res.trail, res.t, wall)
 
 
@@ -257,9 +285,15 @@ class OptimResult:
 
     def as_dict(self) -> dict:
         return {
-            "method": self.method, "width_m": float(self.x[0]), "speed_rad_s": float(self.x[1]),
-            "d_m": float(self.d), "iterations": self.n_iterations, "rollouts": self.n_rollouts,
-            "converged": self.converged, "message": self.message, "wall_s": self.wall_s,
+            "method": self.method,
+            "width_m": float(self.x[0]),
+            "speed_rad_s": float(self.x[1]),
+            "d_m": float(self.d),
+            "iterations": self.n_iterations,
+            "rollouts": self.n_rollouts,
+            "converged": self.converged,
+            "message": self.message,
+            "wall_s": self.wall_s,
         }
 
 
@@ -272,8 +306,14 @@ def _jacobian(ev: Evaluator, setup: Section5Setup, x: np.ndarray, rel_step: floa
     return r[0], J, bool(ok[0])
 
 
-def steepest_descent(setup: Section5Setup, x0, *, tol: float = 1e-6, max_iter: int = 300,
-                     evaluator: Evaluator | None = None) -> OptimResult:
+def steepest_descent(
+    setup: Section5Setup,
+    x0,
+    *,
+    tol: float = 1e-6,
+    max_iter: int = 300,
+    evaluator: Evaluator | None = None,
+) -> OptimResult:
     """Steepest descent on ``f = d^2 / 2``, as the paper did (in 20-sim): direction ``-grad f``
     (from a forward-difference Jacobian of the end point), step chosen by a batched line search
     over 16 geometrically spaced lengths (one batched call). Stops when ``d <= tol``."""
@@ -304,13 +344,28 @@ def steepest_descent(setup: Section5Setup, x0, *, tol: float = 1e-6, max_iter: i
     else:
         r, _, _ = _jacobian(ev, setup, x)
         dpath.append(float(np.linalg.norm(r)))
-    return OptimResult("steepest descent", x, dpath[-1], np.array(path), np.array(dpath),
-                       ev.n_rollouts - n0, len(path) - 1, converged, msg,
-                       time.perf_counter() - t0)
+    return OptimResult(
+        "steepest descent",
+        x,
+        dpath[-1],
+        np.array(path),
+        np.array(dpath),
+        ev.n_rollouts - n0,
+        len(path) - 1,
+        converged,
+        msg,
+        time.perf_counter() - t0,
+    )
 
 
-def newton_solve(setup: Section5Setup, x0, *, tol: float = 1e-9, max_iter: int = 20,
-                 evaluator: Evaluator | None = None) -> OptimResult:
+def newton_solve(
+    setup: Section5Setup,
+    x0,
+    *,
+    tol: float = 1e-9,
+    max_iter: int = 20,
+    evaluator: Evaluator | None = None,
+) -> OptimResult:
     """Newton's method on the square system ``r_0(t_step; width, speed) = r_0,des`` (two equations,
     two unknowns, so ``d = 0`` is attainable) with a forward-difference Jacobian and step halving.
 
@@ -329,8 +384,11 @@ def newton_solve(setup: Section5Setup, x0, *, tol: float = 1e-9, max_iter: int =
     # far from the root cannot throw the iterate to another root or out of the domain.
     box = np.array([np.diff(setup.width_range)[0], np.diff(setup.speed_range)[0]])
     converged = d <= tol
-    msg = (f"d <= {tol:g} m after 0 iterations" if converged
-           else f"stopped after {max_iter} iterations")
+    msg = (
+        f"d <= {tol:g} m after 0 iterations"
+        if converged
+        else f"stopped after {max_iter} iterations"
+    )
     for it in range(0 if converged else max_iter):
         try:
             step = -np.linalg.solve(J, r)
@@ -353,32 +411,61 @@ def newton_solve(setup: Section5Setup, x0, *, tol: float = 1e-9, max_iter: int =
         if d <= tol:
             converged, msg = True, f"d <= {tol:g} m after {it + 1} iterations"
             break
-    return OptimResult("Newton", x, dpath[-1], np.array(path), np.array(dpath),
-                       ev.n_rollouts - n0, len(path) - 1, converged, msg,
-                       time.perf_counter() - t0)
+    return OptimResult(
+        "Newton",
+        x,
+        dpath[-1],
+        np.array(path),
+        np.array(dpath),
+        ev.n_rollouts - n0,
+        len(path) - 1,
+        converged,
+        msg,
+        time.perf_counter() - t0,
+    )
 
 
 def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> dict:
     """Re-run a design point with the adaptive reference integrator (DOP853, events on)."""
     width, speed = map(float, x)
     body = setup.rigid_body(width)
-    y0 = initial_state(body, "right", setup.orientation, setup.initial_angular_velocity(speed),
-                       spin="no_spin", contact=[0.0, 0.0])
-    res = simulate_rolling(body, "right", y0, spin="no_spin", duration=setup.t_step,
-                           sample_dt=setup.t_step / 100, rtol=rtol, atol=rtol * 1e-2)
+    y0 = initial_state(
+        body,
+        "right",
+        setup.orientation,
+        setup.initial_angular_velocity(speed),
+        spin="no_spin",
+        contact=[0.0, 0.0],
+    )
+    res = simulate_rolling(
+        body,
+        "right",
+        y0,
+        spin="no_spin",
+        duration=setup.t_step,
+        sample_dt=setup.t_step / 100,
+        rtol=rtol,
+        atol=rtol * 1e-2,
+    )
     end = res.final_contact
     return {
         "stop_reason": res.stop_reason,
-        "end_x_m": float(end[0]), "end_y_m": float(end[1]),
+        "end_x_m": float(end[0]),
+        "end_y_m": float(end[1]),
         "d_m": float(np.linalg.norm(end - np.asarray(setup.target))),
         "energy_drift_rel": res.summary()["energy_drift_rel"],
         "result": res,
     }
 
 
-def reproduce_paper_optimum(setup: Section5Setup, *, paper_optimum=PAPER_OPTIMUM,
-                            pitch_values_deg=None, tol: float = 1e-9,
-                            evaluator: Evaluator | None = None) -> pd.DataFrame:
+def reproduce_paper_optimum(
+    setup: Section5Setup,
+    *,
+    paper_optimum=PAPER_OPTIMUM,
+    pitch_values_deg=None,
+    tol: float = 1e-9,
+    evaluator: Evaluator | None = None,
+) -> pd.DataFrame:
     """Search ``gamma`` and ``beta`` (with the setup's inertia) under which the optimum of the
     design problem is the paper's ``(2 r_y, |w_init|) = (0.274 m, 1.22 rad/s)``.
 
@@ -401,9 +488,13 @@ def reproduce_paper_optimum(setup: Section5Setup, *, paper_optimum=PAPER_OPTIMUM
     for pitch in pitches:
         done = [p for p in start if (p - p0) * (pitch - p0) >= 0]
         near = min(done, key=lambda p: abs(p - pitch)) if done else None
-        z = start[near].copy() if near is not None else np.array([setup.gamma_deg[0], setup.beta_deg])
+        z = (
+            start[near].copy()
+            if near is not None
+            else np.array([setup.gamma_deg[0], setup.beta_deg])
+        )
 
-        def resid(Z):
+        def resid(Z, pitch=pitch):
             out, oks = [], []
             for zz in Z:
                 s = replace(setup, gamma_deg=(float(zz[0]), float(pitch)), beta_deg=float(zz[1]))
@@ -439,21 +530,31 @@ def reproduce_paper_optimum(setup: Section5Setup, *, paper_optimum=PAPER_OPTIMUM
             msg = "no convergence in 30 iterations"
         if ok_solve:
             start[pitch] = z.copy()
-        row = {"pitch_deg": float(pitch), "roll_deg": float(z[0]), "beta_deg": float(z[1]),
-               "d_at_paper_optimum_m": d, "solved": ok_solve, "message": msg}
+        row = {
+            "pitch_deg": float(pitch),
+            "roll_deg": float(z[0]),
+            "beta_deg": float(z[1]),
+            "d_at_paper_optimum_m": d,
+            "solved": ok_solve,
+            "message": msg,
+        }
         if ok_solve:
             s = replace(setup, gamma_deg=(float(z[0]), float(pitch)), beta_deg=float(z[1]))
             sw = sweep(s, ev)
             b = sw.best()
             nt = newton_solve(s, [b["width_m"], b["speed_rad_s"]], evaluator=ev)
-            row.update({
-                "sweep_best_width_m": float(b["width_m"]), "sweep_best_speed_rad_s": float(b["speed_rad_s"]),
-                "optimum_width_m": float(nt.x[0]), "optimum_speed_rad_s": float(nt.x[1]),
-                "optimum_d_m": nt.d,
-                "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
-                "sweep_valid_fraction": float(sw.table["valid"].mean()),
-                "optimal_trail_min_y_m": float(_trail(s, ev, nt.x)[:, 1].min()),
-            })
+            row.update(
+                {
+                    "sweep_best_width_m": float(b["width_m"]),
+                    "sweep_best_speed_rad_s": float(b["speed_rad_s"]),
+                    "optimum_width_m": float(nt.x[0]),
+                    "optimum_speed_rad_s": float(nt.x[1]),
+                    "optimum_d_m": nt.d,
+                    "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
+                    "sweep_valid_fraction": float(sw.table["valid"].mean()),
+                    "optimal_trail_min_y_m": float(_trail(s, ev, nt.x)[:, 1].min()),
+                }
+            )
         rows.append(row)
     return pd.DataFrame(rows).sort_values("pitch_deg").reset_index(drop=True)
 

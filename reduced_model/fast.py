@@ -31,8 +31,14 @@ __all__ = ["BatchedEllipsoidFoot", "BatchResult", "batched_rollout", "batched_in
 class BatchedEllipsoidFoot(EllipsoidFoot):
     """An :class:`EllipsoidFoot` whose semi-axes differ per batch element (shape ``(N, 3)``)."""
 
-    def __init__(self, semi_axes, center=(0.0, 0.0, 0.0), orientation=(1.0, 0.0, 0.0, 0.0),
-                 max_tilt_deg: float = 75.0, name: str = "foot"):
+    def __init__(
+        self,
+        semi_axes,
+        center=(0.0, 0.0, 0.0),
+        orientation=(1.0, 0.0, 0.0, 0.0),
+        max_tilt_deg: float = 75.0,
+        name: str = "foot",
+    ):
         a = np.asarray(semi_axes, dtype=float)
         if a.ndim != 2 or a.shape[1] != 3:
             raise ValueError(f"batched semi_axes must have shape (N, 3), got {a.shape}")
@@ -44,8 +50,9 @@ class BatchedEllipsoidFoot(EllipsoidFoot):
         object.__setattr__(self, "semi_axes", a)
 
     def with_semi_axes(self, semi_axes):
-        return BatchedEllipsoidFoot(semi_axes, self.center, self.orientation, self.max_tilt_deg,
-                                    self.name)
+        return BatchedEllipsoidFoot(
+            semi_axes, self.center, self.orientation, self.max_tilt_deg, self.name
+        )
 
     def subset(self, index) -> BatchedEllipsoidFoot:
         return self.with_semi_axes(self.semi_axes[index])
@@ -88,8 +95,14 @@ class BatchResult:
         return np.isnan(self.left_surface_at) & np.isnan(self.lift_off_at)
 
 
-def batched_initial_states(body: RigidBody, foot: EllipsoidFoot, orientation, angular_velocity,
-                           contact=(0.0, 0.0), spin: str = "no_spin") -> np.ndarray:
+def batched_initial_states(
+    body: RigidBody,
+    foot: EllipsoidFoot,
+    orientation,
+    angular_velocity,
+    contact=(0.0, 0.0),
+    spin: str = "no_spin",
+) -> np.ndarray:
     """Initial states for a batch: shared orientation (quaternion) and contact, per-element feet
     (``foot.semi_axes`` may be (N, 3)) and angular velocities ``(N, 3)`` (world frame)."""
     k = n_rolling_dofs(spin)
@@ -177,7 +190,7 @@ def batched_rollout(
             lift[active[up]] = step * h
             active = active[~up]
             if len(active) == 0:
-                trail[step + 1:] = trail[step]
+                trail[step + 1 :] = trail[step]
                 break
             ft = _subset(foot, active)
             ya = y[active]
@@ -197,7 +210,7 @@ def batched_rollout(
             left[active[out]] = (step + 1) * h
             active = active[~out]
             if len(active) == 0:
-                trail[step + 2:] = trail[step + 1]
+                trail[step + 2 :] = trail[step + 1]
                 break
             ft = _subset(foot, active)
     else:

@@ -27,8 +27,7 @@ def setup():
 
 @pytest.fixture(scope="module")
 def result(setup):
-    return bench.run_bench(setup, stride=TINY, variants=VARIANTS, fast_repeats=2,
-                           design_repeats=1)
+    return bench.run_bench(setup, stride=TINY, variants=VARIANTS, fast_repeats=2, design_repeats=1)
 
 
 def test_grid_points_are_the_sweep_grid(setup):
@@ -47,16 +46,23 @@ def test_reported_numbers_are_consistent(result):
     s = result
     M, P = s["methods"], s["points"]
     assert s["grid"]["points"] == 6 == len(P["width_m"])
-    assert set(M) == {"fast", "reference", "mujoco_no_spin_implicitfast",
-                      "mujoco_near_rigid_implicitfast"}
+    assert set(M) == {
+        "fast",
+        "reference",
+        "mujoco_no_spin_implicitfast",
+        "mujoco_near_rigid_implicitfast",
+    }
     for m in M.values():
         assert m["ratio_to_fast"] == pytest.approx(m["wall_s"] / M["fast"]["wall_s"], rel=1e-12)
     # the summary statistics are those of the per-point errors, over the points exact rolling
     # carries to t_step
     ok = np.array(P["exact_no_spin_valid"])
     assert 0 < ok.sum() < len(ok)  # the tiny grid includes a lift-off point
-    for key, col in (("fast", "fast_error_m"), ("reference", "reference_error_m"),
-                     ("mujoco_no_spin_implicitfast", "mujoco_no_spin_implicitfast_error_m")):
+    for key, col in (
+        ("fast", "fast_error_m"),
+        ("reference", "reference_error_m"),
+        ("mujoco_no_spin_implicitfast", "mujoco_no_spin_implicitfast_error_m"),
+    ):
         e = np.array(P[col])[ok]
         stats = M[key]["error_vs_exact_no_spin"]
         assert stats["n"] == ok.sum()
@@ -93,8 +99,14 @@ def test_mujoco_rollout_matches_a_plain_step_loop(setup):
         body = setup.rigid_body(W[i])
         sim = build_single_body(body, "right", profile=prof)
         data = mujoco.MjData(sim.model)
-        y0 = initial_state(body, "right", setup.orientation, setup.initial_angular_velocity(S[i]),
-                           spin="no_spin", contact=[0.0, 0.0])
+        y0 = initial_state(
+            body,
+            "right",
+            setup.orientation,
+            setup.initial_angular_velocity(S[i]),
+            spin="no_spin",
+            contact=[0.0, 0.0],
+        )
         mj_state.set_state_from_rolling(sim, data, y0, "right", "no_spin")
         for _ in range(r["nstep"]):
             mujoco.mj_step(sim.model, data)

@@ -34,12 +34,22 @@ def test_fast_path_matches_reference(spin, method, n_steps, tol):
     y0 = batched_initial_states(body, foot, q, w, spin=spin)
     res = batched_rollout(body, foot, y0, spin=spin, duration=0.8, n_steps=n_steps, method=method)
     for i in range(N):
-        b = RigidBody(body.mass, body.com, body.J_com,
-                      {"r": EllipsoidFoot(semi[i], [0, 0, 0.025], name="r")})
+        b = RigidBody(
+            body.mass, body.com, body.J_com, {"r": EllipsoidFoot(semi[i], [0, 0, 0.025], name="r")}
+        )
         yi = initial_state(b, "r", q, w[i], spin=spin, contact=[0, 0])
         np.testing.assert_allclose(y0[i], yi, atol=1e-14)
-        ref = simulate_rolling(b, "r", yi, spin=spin, duration=0.8, sample_dt=None,
-                               rtol=1e-13, atol=1e-14, max_lean_deg=89.0)
+        ref = simulate_rolling(
+            b,
+            "r",
+            yi,
+            spin=spin,
+            duration=0.8,
+            sample_dt=None,
+            rtol=1e-13,
+            atol=1e-14,
+            max_lean_deg=89.0,
+        )
         if ref.stop_reason != "duration":
             assert not np.isnan(res.left_surface_at[i]) or ref.stop_reason != "left_usable_surface"
             continue
@@ -63,8 +73,12 @@ def test_rollout_that_leaves_the_foot_or_lifts_off_is_frozen_and_flagged(max_til
     res = batched_rollout(body, foot, y0, duration=2.0, n_steps=200)
     assert not res.valid[0]
     for i in range(2):
-        b = RigidBody(body.mass, body.com, body.J_com, {
-            "r": EllipsoidFoot(semi[i], [0, 0, 0.025], max_tilt_deg=max_tilt_deg, name="r")})
+        b = RigidBody(
+            body.mass,
+            body.com,
+            body.J_com,
+            {"r": EllipsoidFoot(semi[i], [0, 0, 0.025], max_tilt_deg=max_tilt_deg, name="r")},
+        )
         yi = initial_state(b, "r", q, [0, 0, 0], spin="no_spin", contact=[0, 0])
         ref = simulate_rolling(b, "r", yi, spin="no_spin", duration=2.0, max_lean_deg=89.0)
         flags = {"left_usable_surface": res.left_surface_at[i], "lift_off": res.lift_off_at[i]}

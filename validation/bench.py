@@ -136,8 +136,12 @@ def _error_stats(err: np.ndarray, mask: np.ndarray) -> dict:
     e = e[np.isfinite(e)]
     if len(e) == 0:
         return {"n": 0, "max_m": float("nan"), "median_m": float("nan"), "p95_m": float("nan")}
-    return {"n": int(len(e)), "max_m": float(e.max()), "median_m": float(np.median(e)),
-            "p95_m": float(np.percentile(e, 95))}
+    return {
+        "n": int(len(e)),
+        "max_m": float(e.max()),
+        "median_m": float(np.median(e)),
+        "p95_m": float(np.percentile(e, 95)),
+    }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -158,15 +162,25 @@ def _adaptive(setup, W, S, spin: str, rtol: float, atol: float) -> dict:
         body = setup.rigid_body(float(w))
         w_init = setup.initial_angular_velocity(float(s))
         y0 = initial_state(body, STANCE, setup.orientation, w_init, spin=spin, contact=[0.0, 0.0])
-        r = simulate_rolling(body, STANCE, y0, spin=spin, duration=setup.t_step, sample_dt=None,
-                             rtol=rtol, atol=atol)
+        r = simulate_rolling(
+            body, STANCE, y0, spin=spin, duration=setup.t_step, sample_dt=None, rtol=rtol, atol=atol
+        )
         end[i], reason[i], t_stop[i] = r.final_contact, r.stop_reason, r.stop_time
         fn_min[i] = float(r.table["normal_force_N"].min())  # over the solver's steps
         n_rhs += r.n_rhs
     wall = time.perf_counter() - t0
-    return {"end": end, "stop_reason": reason, "stop_time": t_stop, "min_normal_force_N": fn_min,
-            "valid": reason == "duration", "wall_s": wall, "n_rhs": int(n_rhs),
-            "rtol": rtol, "atol": atol, "spin": spin}
+    return {
+        "end": end,
+        "stop_reason": reason,
+        "stop_time": t_stop,
+        "min_normal_force_N": fn_min,
+        "valid": reason == "duration",
+        "wall_s": wall,
+        "n_rhs": int(n_rhs),
+        "rtol": rtol,
+        "atol": atol,
+        "spin": spin,
+    }
 
 
 def exact_endpoints(setup, W, S, *, spin: str = "no_spin", tol=EXACT_TOL) -> dict:
@@ -193,11 +207,19 @@ def fast_path(setup, W, S, *, repeats: int = 5) -> dict:
         res = ev.rollouts(W, S)
         walls.append(time.perf_counter() - t0)
         ends.append(res.final_contact.copy())
-    return {"end": ends[0], "valid": res.valid, "left_surface_at": res.left_surface_at,
-            "lift_off_at": res.lift_off_at, "wall_s": float(np.median(walls)),
-            "wall_s_min": float(np.min(walls)), "wall_s_all": [float(w) for w in walls],
-            "deterministic": bool(all(np.array_equal(e, ends[0]) for e in ends)),
-            "n_rhs_calls": int(res.n_rhs), "method": setup.method, "n_steps": setup.n_steps}
+    return {
+        "end": ends[0],
+        "valid": res.valid,
+        "left_surface_at": res.left_surface_at,
+        "lift_off_at": res.lift_off_at,
+        "wall_s": float(np.median(walls)),
+        "wall_s_min": float(np.min(walls)),
+        "wall_s_all": [float(w) for w in walls],
+        "deterministic": bool(all(np.array_equal(e, ends[0]) for e in ends)),
+        "n_rhs_calls": int(res.n_rhs),
+        "method": setup.method,
+        "n_steps": setup.n_steps,
+    }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -205,8 +227,9 @@ def fast_path(setup, W, S, *, repeats: int = 5) -> dict:
 # ----------------------------------------------------------------------------------------------
 
 
-def mujoco_sweep(setup, W, S, *, profile: str, integrator: str, threads: int = 1,
-                 check_every: int = 10) -> dict:
+def mujoco_sweep(
+    setup, W, S, *, profile: str, integrator: str, threads: int = 1, check_every: int = 10
+) -> dict:
     """The sweep with ``mujoco.rollout``: one model per foot width, each rollout started from the
     reduced model's initial state (:func:`mujoco_models.state.set_state_from_rolling`)."""
     if threads < 1:
@@ -225,8 +248,9 @@ def mujoco_sweep(setup, W, S, *, profile: str, integrator: str, threads: int = 1
         data = mujoco.MjData(sim.model)
         body = sim.reduced
         w_init = setup.initial_angular_velocity(float(s))
-        y0 = initial_state(body, STANCE, setup.orientation, w_init, spin="no_spin",
-                           contact=[0.0, 0.0])
+        y0 = initial_state(
+            body, STANCE, setup.orientation, w_init, spin="no_spin", contact=[0.0, 0.0]
+        )
         mj_state.set_state_from_rolling(sim, data, y0, STANCE, "no_spin")
         x = np.empty(mujoco.mj_stateSize(sim.model, spec_full))
         mujoco.mj_getState(sim.model, data, x, spec_full)
@@ -237,8 +261,9 @@ def mujoco_sweep(setup, W, S, *, profile: str, integrator: str, threads: int = 1
     m0 = models[0]
     nstep = int(round(setup.t_step / prof.timestep))
     if abs(nstep * prof.timestep - setup.t_step) > 1e-12:
-        raise ValueError(f"t_step {setup.t_step} s is not a whole number of {prof.timestep} s "
-                         "steps")
+        raise ValueError(
+            f"t_step {setup.t_step} s is not a whole number of {prof.timestep} s steps"
+        )
     datas = [mujoco.MjData(m0) for _ in range(threads)]
     mj_rollout.rollout(models[:1], datas[:1], x0[:1], nstep=10)  # warm-up
     t0 = time.perf_counter()
@@ -259,8 +284,13 @@ def mujoco_sweep(setup, W, S, *, profile: str, integrator: str, threads: int = 1
         return qpos[:, 0:3] + B.matvec(R, feet.point_with_normal(-R[:, 2, :]))
 
     end = lowest_point(final[:, iq : iq + 7])[:, :2]
-    height = np.stack([lowest_point(states[:, k, iq : iq + 7])[:, 2]
-                       for k in range(check_every - 1, nstep, check_every)], axis=1)
+    height = np.stack(
+        [
+            lowest_point(states[:, k, iq : iq + 7])[:, 2]
+            for k in range(check_every - 1, nstep, check_every)
+        ],
+        axis=1,
+    )
     lost = np.any(height > 0.0, axis=1)
     # MuJoCo's own contact point at the final state, for comparison with the geometric one
     end_contact = np.full((len(W), 2), np.nan)
@@ -271,12 +301,24 @@ def mujoco_sweep(setup, W, S, *, profile: str, integrator: str, threads: int = 1
         c = mj_state.foot_contact(sim, d, STANCE)
         if c is not None:
             end_contact[i] = c.point_floor[:2]
-    return {"end": end, "end_contact": end_contact, "contact_lost": lost, "finite": finite,
-            "max_penetration_m": float(max(0.0, -np.nanmin(height))),
-            "compile_s": t_compile, "prepare_s": t_prepare, "rollout_s": t_rollout,
-            "wall_s": t_rollout, "nstep": nstep, "timestep_s": prof.timestep,
-            "profile": profile, "integrator": integrator, "condim": prof.condim,
-            "reduced_spin": prof.reduced_spin, "threads": threads}
+    return {
+        "end": end,
+        "end_contact": end_contact,
+        "contact_lost": lost,
+        "finite": finite,
+        "max_penetration_m": float(max(0.0, -np.nanmin(height))),
+        "compile_s": t_compile,
+        "prepare_s": t_prepare,
+        "rollout_s": t_rollout,
+        "wall_s": t_rollout,
+        "nstep": nstep,
+        "timestep_s": prof.timestep,
+        "profile": profile,
+        "integrator": integrator,
+        "condim": prof.condim,
+        "reduced_spin": prof.reduced_spin,
+        "threads": threads,
+    }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -298,11 +340,21 @@ def design_loop(setup, *, repeats: int = 3, tol: float = 1e-9) -> dict:
         n_sweep = ev.n_rollouts
         nt = design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], tol=tol, evaluator=ev)
         t_all = time.perf_counter() - t0
-        runs.append({"sweep_s": t_sweep, "newton_s": t_all - t_sweep, "total_s": t_all,
-                     "sweep_rollouts": n_sweep, "newton_rollouts": nt.n_rollouts,
-                     "newton_batches": ev.n_batches - 1, "newton_iterations": nt.n_iterations,
-                     "d_m": nt.d, "converged": nt.converged, "x": nt.x.tolist(),
-                     "sweep_valid": int(sw.table["valid"].sum())})
+        runs.append(
+            {
+                "sweep_s": t_sweep,
+                "newton_s": t_all - t_sweep,
+                "total_s": t_all,
+                "sweep_rollouts": n_sweep,
+                "newton_rollouts": nt.n_rollouts,
+                "newton_batches": ev.n_batches - 1,
+                "newton_iterations": nt.n_iterations,
+                "d_m": nt.d,
+                "converged": nt.converged,
+                "x": nt.x.tolist(),
+                "sweep_valid": int(sw.table["valid"].sum()),
+            }
+        )
     i = int(np.argsort([r["total_s"] for r in runs])[len(runs) // 2])
     out = dict(runs[i])
     out["total_s_all"] = [r["total_s"] for r in runs]
@@ -328,15 +380,30 @@ def _cpu_name() -> str:
 
 def _machine(threads: int) -> dict:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"load_average_1_5_15min": [round(v, 2) for v in load], "cpus": os.cpu_count(),
-            "platform": platform.platform(), "processor": _cpu_name(),
-            "python": platform.python_version(), "numpy": np.__version__,
-            "mujoco": mujoco.__version__, "mujoco_threads": threads}
+    return {
+        "load_average_1_5_15min": [round(v, 2) for v in load],
+        "cpus": os.cpu_count(),
+        "platform": platform.platform(),
+        "processor": _cpu_name(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "mujoco_threads": threads,
+    }
 
 
-def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False, threads: int = 1,
-              fast_repeats: int = 5, design_repeats: int = 3, free_spin_reference: bool = True,
-              stride=None, variants=MUJOCO_VARIANTS, progress=None) -> dict:
+def run_bench(
+    setup: design.Section5Setup | None = None,
+    *,
+    quick: bool = False,
+    threads: int = 1,
+    fast_repeats: int = 5,
+    design_repeats: int = 3,
+    free_spin_reference: bool = True,
+    stride=None,
+    variants=MUJOCO_VARIANTS,
+    progress=None,
+) -> dict:
     """Run the benchmark; return a JSON-able summary (arrays of per-point results under
     ``"points"``). ``stride`` overrides the grid subset (default: full grid, or
     :data:`QUICK_STRIDE` with ``quick``)."""
@@ -367,10 +434,13 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
     mj = {}
     for prof, integ in variants:
         say(f"MuJoCo rollout, profile {prof}, {integ}: {n} rollouts")
-        mj[f"mujoco_{prof}_{integ}"] = mujoco_sweep(setup, W, S, profile=prof, integrator=integ,
-                                                    threads=threads)
-    say(f"design loop: full {setup.grid[0]} x {setup.grid[1]} sweep + Newton, {design_repeats} "
-        "repeats")
+        mj[f"mujoco_{prof}_{integ}"] = mujoco_sweep(
+            setup, W, S, profile=prof, integrator=integ, threads=threads
+        )
+    say(
+        f"design loop: full {setup.grid[0]} x {setup.grid[1]} sweep + Newton, {design_repeats} "
+        "repeats"
+    )
     loop = design_loop(setup, repeats=design_repeats)
 
     def err(end, spin="no_spin"):
@@ -380,8 +450,10 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
     e_fast = err(fast["end"])
     methods["fast"] = {
         "label": f"fast path ({fast['method']}, {fast['n_steps']} fixed steps, batched)",
-        "wall_s": fast["wall_s"], "wall_s_min": fast["wall_s_min"],
-        "wall_s_all": fast["wall_s_all"], "deterministic": fast["deterministic"],
+        "wall_s": fast["wall_s"],
+        "wall_s_min": fast["wall_s_min"],
+        "wall_s_all": fast["wall_s_all"],
+        "deterministic": fast["deterministic"],
         "error_vs_exact_no_spin": _error_stats(e_fast, ok & fast["valid"]),
         "valid": int(fast["valid"].sum()),
         "validity_mismatches": int(np.sum(fast["valid"] != ok)),
@@ -389,7 +461,8 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
     e_ref = err(ref["end"])
     methods["reference"] = {
         "label": f"reference path (adaptive DOP853 + events, rtol {REFERENCE_TOL[0]:g})",
-        "wall_s": ref["wall_s"], "n_rhs": ref["n_rhs"],
+        "wall_s": ref["wall_s"],
+        "n_rhs": ref["n_rhs"],
         "error_vs_exact_no_spin": _error_stats(e_ref, ok & ref["valid"]),
         "valid": int(ref["valid"].sum()),
         "validity_mismatches": int(np.sum(ref["valid"] != ok)),
@@ -398,21 +471,29 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
         good = ok & r["finite"] & ~r["contact_lost"]
         m = {
             "label": f"MuJoCo rollout, {r['profile']} (condim {r['condim']}), {r['integrator']}, "
-                     f"dt {r['timestep_s'] * 1e3:g} ms",
-            "wall_s": r["rollout_s"], "prepare_s": r["prepare_s"], "compile_s": r["compile_s"],
+            f"dt {r['timestep_s'] * 1e3:g} ms",
+            "wall_s": r["rollout_s"],
+            "prepare_s": r["prepare_s"],
+            "compile_s": r["compile_s"],
             "total_s": r["rollout_s"] + r["prepare_s"] + r["compile_s"],
-            "profile": r["profile"], "integrator": r["integrator"], "condim": r["condim"],
+            "profile": r["profile"],
+            "integrator": r["integrator"],
+            "condim": r["condim"],
             "reduced_spin": r["reduced_spin"],
             "like_for_like": r["reduced_spin"] == "no_spin",
             "error_vs_exact_no_spin": _error_stats(err(r["end"]), good),
             "contact_lost": int(r["contact_lost"].sum()),
             "contact_lost_where_exact_valid": int(np.sum(r["contact_lost"] & ok)),
             # how close those points come to lift-off in exact rolling (compare the weight m g)
-            "exact_min_normal_force_where_lost_N": float(np.max(
-                exact["no_spin"]["min_normal_force_N"][r["contact_lost"] & ok]))
-            if np.any(r["contact_lost"] & ok) else float("nan"),
-            "contact_vs_geometric_endpoint_max_m": float(np.nanmax(np.linalg.norm(
-                r["end_contact"] - r["end"], axis=1))) if np.any(np.isfinite(r["end_contact"]))
+            "exact_min_normal_force_where_lost_N": float(
+                np.max(exact["no_spin"]["min_normal_force_N"][r["contact_lost"] & ok])
+            )
+            if np.any(r["contact_lost"] & ok)
+            else float("nan"),
+            "contact_vs_geometric_endpoint_max_m": float(
+                np.nanmax(np.linalg.norm(r["end_contact"] - r["end"], axis=1))
+            )
+            if np.any(np.isfinite(r["end_contact"]))
             else float("nan"),
             "max_penetration_m": r["max_penetration_m"],
         }
@@ -429,26 +510,41 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
     chk = _adaptive(setup, W[pick], S[pick], "no_spin", *tol2)
     both = chk["valid"] & ok[pick]
     d_self = np.linalg.norm(chk["end"][both] - exact["no_spin"]["end"][pick][both], axis=1)
-    exact_self = {"rtol": tol2[0], "atol": tol2[1], "n": int(both.sum()),
-                  "max_m": float(d_self.max()) if len(d_self) else float("nan")}
+    exact_self = {
+        "rtol": tol2[0],
+        "atol": tol2[1],
+        "n": int(both.sum()),
+        "max_m": float(d_self.max()) if len(d_self) else float("nan"),
+    }
 
     like = [k for k, m in methods.items() if m.get("like_for_like")]
     summary = {
         "quick": quick,
         "machine": machine,
         "load_average_at_end": _machine(threads)["load_average_1_5_15min"],
-        "setup": {"body_source": setup.body_source, "gamma_deg": list(setup.gamma_deg),
-                  "beta_deg": setup.beta_deg, "t_step_s": setup.t_step,
-                  "width_range_m": list(setup.width_range),
-                  "speed_range_rad_s": list(setup.speed_range), "setup_s": t_setup,
-                  "weight_N": float(setup.body.mass * GRAVITY)},
-        "grid": {"full": list(setup.grid), "stride": list(stride), "shape": [nw, ns],
-                 "points": n},
-        "exact": {spin: {"rtol": e["rtol"], "atol": e["atol"], "wall_s": e["wall_s"],
-                         "reach_t_step": int(e["valid"].sum()),
-                         "stop_reasons": {str(k): int(v) for k, v in
-                                          pd.Series(e["stop_reason"]).value_counts().items()}}
-                  for spin, e in exact.items()},
+        "setup": {
+            "body_source": setup.body_source,
+            "gamma_deg": list(setup.gamma_deg),
+            "beta_deg": setup.beta_deg,
+            "t_step_s": setup.t_step,
+            "width_range_m": list(setup.width_range),
+            "speed_range_rad_s": list(setup.speed_range),
+            "setup_s": t_setup,
+            "weight_N": float(setup.body.mass * GRAVITY),
+        },
+        "grid": {"full": list(setup.grid), "stride": list(stride), "shape": [nw, ns], "points": n},
+        "exact": {
+            spin: {
+                "rtol": e["rtol"],
+                "atol": e["atol"],
+                "wall_s": e["wall_s"],
+                "reach_t_step": int(e["valid"].sum()),
+                "stop_reasons": {
+                    str(k): int(v) for k, v in pd.Series(e["stop_reason"]).value_counts().items()
+                },
+            }
+            for spin, e in exact.items()
+        },
         "exact_self_check": exact_self,
         "methods": methods,
         "design_loop": loop,
@@ -456,9 +552,11 @@ def run_bench(setup: design.Section5Setup | None = None, *, quick: bool = False,
     }
     summary["targets"] = _targets(summary)
     summary["points"] = {
-        "width_m": W.tolist(), "speed_rad_s": S.tolist(),
+        "width_m": W.tolist(),
+        "speed_rad_s": S.tolist(),
         "exact_no_spin_valid": ok.tolist(),
-        "fast_error_m": e_fast.tolist(), "reference_error_m": e_ref.tolist(),
+        "fast_error_m": e_fast.tolist(),
+        "reference_error_m": e_ref.tolist(),
         **{f"{k}_error_m": err(r["end"]).tolist() for k, r in mj.items()},
     }
     summary["wall_s"] = time.perf_counter() - t_all
@@ -474,26 +572,58 @@ def _targets(s: dict) -> list[dict]:
         if not key.startswith("mujoco_"):
             continue
         tag = "like-for-like" if m["like_for_like"] else "condim 3, free spin"
-        rows.append({"target": f"fast path >= {T['speedup_vs_mujoco_min']:g}x faster than "
-                     f"{m['profile']} {m['integrator']} ({tag}), {grid}",
-                     "value": m["ratio_to_fast"], "bound": f">= {T['speedup_vs_mujoco_min']:g}",
-                     "unit": "x", "met": bool(m["ratio_to_fast"] >= T["speedup_vs_mujoco_min"]),
-                     "kind": "timing"})
-    rows.append({"target": "fast path endpoint error vs exact rolling (max)", "value": fast_err,
-                 "bound": f"<= {T['fast_endpoint_error_max_m']:g}", "unit": "m",
-                 "met": bool(fast_err <= T["fast_endpoint_error_max_m"]), "kind": "accuracy"})
+        rows.append(
+            {
+                "target": f"fast path >= {T['speedup_vs_mujoco_min']:g}x faster than "
+                f"{m['profile']} {m['integrator']} ({tag}), {grid}",
+                "value": m["ratio_to_fast"],
+                "bound": f">= {T['speedup_vs_mujoco_min']:g}",
+                "unit": "x",
+                "met": bool(m["ratio_to_fast"] >= T["speedup_vs_mujoco_min"]),
+                "kind": "timing",
+            }
+        )
+    rows.append(
+        {
+            "target": "fast path endpoint error vs exact rolling (max)",
+            "value": fast_err,
+            "bound": f"<= {T['fast_endpoint_error_max_m']:g}",
+            "unit": "m",
+            "met": bool(fast_err <= T["fast_endpoint_error_max_m"]),
+            "kind": "accuracy",
+        }
+    )
     d = s["design_loop"]
-    rows.append({"target": f"{d['grid'][0]} x {d['grid'][1]} sweep + Newton wall time",
-                 "value": d["total_s"], "bound": f"<= {T['design_loop_wall_max_s']:g}",
-                 "unit": "s", "met": bool(d["total_s"] <= T["design_loop_wall_max_s"]),
-                 "kind": "timing"})
-    rows.append({"target": "rollouts after the sweep to d <= 1e-9 m", "value": d["newton_rollouts"],
-                 "bound": f"<= {T['newton_rollouts_max']}", "unit": "rollouts",
-                 "met": bool(d["converged"] and d["newton_rollouts"] <= T["newton_rollouts_max"]),
-                 "kind": "count"})
-    rows.append({"target": "d at the Newton optimum", "value": d["d_m"],
-                 "bound": f"<= {T['newton_d_max_m']:g}", "unit": "m",
-                 "met": bool(d["d_m"] <= T["newton_d_max_m"]), "kind": "accuracy"})
+    rows.append(
+        {
+            "target": f"{d['grid'][0]} x {d['grid'][1]} sweep + Newton wall time",
+            "value": d["total_s"],
+            "bound": f"<= {T['design_loop_wall_max_s']:g}",
+            "unit": "s",
+            "met": bool(d["total_s"] <= T["design_loop_wall_max_s"]),
+            "kind": "timing",
+        }
+    )
+    rows.append(
+        {
+            "target": "rollouts after the sweep to d <= 1e-9 m",
+            "value": d["newton_rollouts"],
+            "bound": f"<= {T['newton_rollouts_max']}",
+            "unit": "rollouts",
+            "met": bool(d["converged"] and d["newton_rollouts"] <= T["newton_rollouts_max"]),
+            "kind": "count",
+        }
+    )
+    rows.append(
+        {
+            "target": "d at the Newton optimum",
+            "value": d["d_m"],
+            "bound": f"<= {T['newton_d_max_m']:g}",
+            "unit": "m",
+            "met": bool(d["d_m"] <= T["newton_d_max_m"]),
+            "kind": "accuracy",
+        }
+    )
     return rows
 
 
@@ -506,10 +636,16 @@ def methods_table(s: dict) -> pd.DataFrame:
     rows = []
     for key, m in s["methods"].items():
         e = m["error_vs_exact_no_spin"]
-        row = {"method": key, "description": m["label"], "rollouts": s["grid"]["points"],
-               "wall_s": m["wall_s"], "ratio_to_fast": m["ratio_to_fast"],
-               "err_no_spin_max_m": e["max_m"], "err_no_spin_median_m": e["median_m"],
-               "err_points": e["n"]}
+        row = {
+            "method": key,
+            "description": m["label"],
+            "rollouts": s["grid"]["points"],
+            "wall_s": m["wall_s"],
+            "ratio_to_fast": m["ratio_to_fast"],
+            "err_no_spin_max_m": e["max_m"],
+            "err_no_spin_median_m": e["median_m"],
+            "err_points": e["n"],
+        }
         ef = m.get("error_vs_exact_free")
         row["err_free_spin_max_m"] = ef["max_m"] if ef else float("nan")
         row["err_free_spin_median_m"] = ef["median_m"] if ef else float("nan")
@@ -536,14 +672,19 @@ def format_bench(s: dict) -> str:
         f"load average {mc['load_average_1_5_15min']} at start, {s['load_average_at_end']} at end",
     ]
     for spin, e in s["exact"].items():
-        out.append(f"exact rolling ({spin}): simulate_rolling rtol {e['rtol']:g} atol "
-                   f"{e['atol']:g}, {e['wall_s']:.1f} s; stop reasons {e['stop_reasons']}")
+        out.append(
+            f"exact rolling ({spin}): simulate_rolling rtol {e['rtol']:g} atol "
+            f"{e['atol']:g}, {e['wall_s']:.1f} s; stop reasons {e['stop_reasons']}"
+        )
     c = s["exact_self_check"]
-    out.append(f"  (its own convergence: against rtol {c['rtol']:g} atol {c['atol']:g} the "
-               f"endpoints differ by {c['max_m']:.1e} m on {c['n']} points)")
+    out.append(
+        f"  (its own convergence: against rtol {c['rtol']:g} atol {c['atol']:g} the "
+        f"endpoints differ by {c['max_m']:.1e} m on {c['n']} points)"
+    )
     out.append("")
-    hdr = (f"{'method':<64} {'wall s':>8} {'x fast':>7}  {'endpoint error vs exact [m]':<34}"
-           f" {'n':>4}")
+    hdr = (
+        f"{'method':<64} {'wall s':>8} {'x fast':>7}  {'endpoint error vs exact [m]':<34} {'n':>4}"
+    )
     out.append(hdr)
     out.append("-" * len(hdr))
     for _key, m in M.items():
@@ -552,41 +693,52 @@ def format_bench(s: dict) -> str:
         tag = ""
         if "like_for_like" in m:
             tag = "  like-for-like" if m["like_for_like"] else "  (free spin: not the V case)"
-        out.append(f"{m['label']:<64} {m['wall_s']:8.3f} {m['ratio_to_fast']:7.1f}  {err:<34}"
-                   f" {e['n']:>4}{tag}")
+        out.append(
+            f"{m['label']:<64} {m['wall_s']:8.3f} {m['ratio_to_fast']:7.1f}  {err:<34}"
+            f" {e['n']:>4}{tag}"
+        )
         if "error_vs_exact_free" in m:
             f = m["error_vs_exact_free"]
             near = ""
             if m["contact_lost_where_exact_valid"]:
-                near = (f", whose exact min normal force is <= "
-                        f"{m['exact_min_normal_force_where_lost_N']:.3g} N of a weight "
-                        f"{s['setup']['weight_N']:.0f} N")
-            out.append(f"{'':>6}vs exact free-spin rolling: max {f['max_m']:.1e} med "
-                       f"{f['median_m']:.1e} (n {f['n']}); compile + initial states "
-                       f"{m['compile_s'] + m['prepare_s']:.2f} s; contact lost "
-                       f"{m['contact_lost']} (where exact no-spin rolling reaches t_step: "
-                       f"{m['contact_lost_where_exact_valid']}{near}); MuJoCo contact pos "
-                       f"vs geometric "
-                       f"endpoint {m['contact_vs_geometric_endpoint_max_m']:.1e} m")
+                near = (
+                    f", whose exact min normal force is <= "
+                    f"{m['exact_min_normal_force_where_lost_N']:.3g} N of a weight "
+                    f"{s['setup']['weight_N']:.0f} N"
+                )
+            out.append(
+                f"{'':>6}vs exact free-spin rolling: max {f['max_m']:.1e} med "
+                f"{f['median_m']:.1e} (n {f['n']}); compile + initial states "
+                f"{m['compile_s'] + m['prepare_s']:.2f} s; contact lost "
+                f"{m['contact_lost']} (where exact no-spin rolling reaches t_step: "
+                f"{m['contact_lost_where_exact_valid']}{near}); MuJoCo contact pos "
+                f"vs geometric "
+                f"endpoint {m['contact_vs_geometric_endpoint_max_m']:.1e} m"
+            )
     f = M["fast"]
     out.append("")
-    out.append(f"fast path: repeats {[round(w, 3) for w in f['wall_s_all']]} s, deterministic "
-               f"{f['deterministic']}; flags {f['valid']} valid / {g['points']} "
-               f"({f['validity_mismatches']} disagree with exact rolling's stop reasons)")
+    out.append(
+        f"fast path: repeats {[round(w, 3) for w in f['wall_s_all']]} s, deterministic "
+        f"{f['deterministic']}; flags {f['valid']} valid / {g['points']} "
+        f"({f['validity_mismatches']} disagree with exact rolling's stop reasons)"
+    )
     d = s["design_loop"]
-    out.append(f"design loop ({d['grid'][0]} x {d['grid'][1]}): sweep {d['sweep_s']:.3f} s "
-               f"({d['sweep_rollouts']} rollouts, {d['sweep_valid']} valid) + Newton "
-               f"{d['newton_s']:.3f} s ({d['newton_rollouts']} rollouts in {d['newton_batches']} "
-               f"batched calls, {d['newton_iterations']} iterations, d = {d['d_m']:.2e} m) = "
-               f"{d['total_s']:.3f} s (repeats {[round(t, 3) for t in d['total_s_all']]}); "
-               f"setup (loading the robot) {s['setup']['setup_s']:.2f} s, not included")
+    out.append(
+        f"design loop ({d['grid'][0]} x {d['grid'][1]}): sweep {d['sweep_s']:.3f} s "
+        f"({d['sweep_rollouts']} rollouts, {d['sweep_valid']} valid) + Newton "
+        f"{d['newton_s']:.3f} s ({d['newton_rollouts']} rollouts in {d['newton_batches']} "
+        f"batched calls, {d['newton_iterations']} iterations, d = {d['d_m']:.2e} m) = "
+        f"{d['total_s']:.3f} s (repeats {[round(t, 3) for t in d['total_s_all']]}); "
+        f"setup (loading the robot) {s['setup']['setup_s']:.2f} s, not included"
+    )
     out.append("")
     out.append("targets:")
     for t in s["targets"]:
         v = t["value"]
         vs = f"{v:.3g}" if isinstance(v, float) else str(v)
-        out.append(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {vs} {t['unit']} "
-                   f"({t['bound']})")
+        out.append(
+            f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {vs} {t['unit']} ({t['bound']})"
+        )
     out.append(f"benchmark wall time {s['wall_s']:.1f} s")
     return "\n".join(out)
 
@@ -597,8 +749,14 @@ def _figure(s: dict, path: Path) -> None:
         e = m["error_vs_exact_no_spin"]
         marker = "o" if key == "fast" else ("s" if key == "reference" else "^")
         ax.loglog(m["wall_s"], max(e["max_m"], 1e-16), marker, ms=9, label=f"{key} (max)")
-        ax.loglog(m["wall_s"], max(e["median_m"], 1e-16), marker, ms=5, mfc="none",
-                  color=ax.lines[-1].get_color())
+        ax.loglog(
+            m["wall_s"],
+            max(e["median_m"], 1e-16),
+            marker,
+            ms=5,
+            mfc="none",
+            color=ax.lines[-1].get_color(),
+        )
     ax.axhline(TARGETS["fast_endpoint_error_max_m"], color="0.5", ls=":", lw=1)
     ax.set_xlabel(f"wall time for the sweep [s] ({s['grid']['points']} rollouts of 1 s)")
     ax.set_ylabel("endpoint error vs exact rolling, no spin [m]\n(filled: max, open: median)")
@@ -610,32 +768,55 @@ def _figure(s: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def bench_section(out_dir, quick: bool = True, *, threads: int = 1, progress=None,
-                  result: dict | None = None, **bench_kwargs) -> Section:
+def bench_section(
+    out_dir,
+    quick: bool = True,
+    *,
+    threads: int = 1,
+    progress=None,
+    result: dict | None = None,
+    **bench_kwargs,
+) -> Section:
     """The benchmark as a report section (``result``: an already computed :func:`run_bench`
     summary; otherwise it runs, with ``bench_kwargs`` passed on). Timing targets are listed in a
     table, not as checks (a check is a regression assertion and timing must not fail a test on a
     slow machine); the checks are the accuracy and evaluation-count targets, which do not depend on
     the machine."""
     t0 = time.perf_counter()
-    s = result if result is not None else run_bench(quick=quick, threads=threads,
-                                                    progress=progress, **bench_kwargs)
+    s = (
+        result
+        if result is not None
+        else run_bench(quick=quick, threads=threads, progress=progress, **bench_kwargs)
+    )
     doc = __doc__.split("\n\n", 1)[1]
-    sec = Section("bench", "Performance: fast path vs reference path vs MuJoCo rollout",
-                  text=doc + "\n\n```\n" + format_bench(s) + "\n```\n")
-    sec.tables.append(("methods (wall time, ratio to the fast path, endpoint error)",
-                       methods_table(s)))
+    sec = Section(
+        "bench",
+        "Performance: fast path vs reference path vs MuJoCo rollout",
+        text=doc + "\n\n```\n" + format_bench(s) + "\n```\n",
+    )
+    sec.tables.append(
+        ("methods (wall time, ratio to the fast path, endpoint error)", methods_table(s))
+    )
     sec.tables.append(("targets", targets_table(s)))
     M, d = s["methods"], s["design_loop"]
     sec.checks = [
-        Check("bench: fast path endpoint error vs exact rolling (max)",
-              M["fast"]["error_vs_exact_no_spin"]["max_m"], TARGETS["fast_endpoint_error_max_m"],
-              unit="m"),
-        Check("bench: fast path flags disagreeing with exact rolling",
-              M["fast"]["validity_mismatches"], 0),
-        Check("bench: Newton rollouts after the sweep to d <= 1e-9 m",
-              d["newton_rollouts"] if d["converged"] else float("nan"),
-              TARGETS["newton_rollouts_max"], unit="rollouts"),
+        Check(
+            "bench: fast path endpoint error vs exact rolling (max)",
+            M["fast"]["error_vs_exact_no_spin"]["max_m"],
+            TARGETS["fast_endpoint_error_max_m"],
+            unit="m",
+        ),
+        Check(
+            "bench: fast path flags disagreeing with exact rolling",
+            M["fast"]["validity_mismatches"],
+            0,
+        ),
+        Check(
+            "bench: Newton rollouts after the sweep to d <= 1e-9 m",
+            d["newton_rollouts"] if d["converged"] else float("nan"),
+            TARGETS["newton_rollouts_max"],
+            unit="rollouts",
+        ),
         Check("bench: d at the Newton optimum", d["d_m"], TARGETS["newton_d_max_m"], unit="m"),
     ]
     sec.summary = {k: v for k, v in s.items() if k != "points"}

@@ -15,6 +15,7 @@ COMMANDS = [
     "validate",
     "report",
     "model",
+    "walk",
     "bench",
 ]
 

@@ -445,5 +445,6 @@ def build_report(out_dir: str | Path = "reports", *, progress=None, sections=Non
 
 #: Studies from other modules that join the report: (key, module, function(fig_dir, progress)).
 EXTRA_SECTIONS: list[tuple[str, str, str]] = [
+    ("walking", "validation.walking_report", "walking_section"),
     ("bench", "validation.bench", "bench_section"),
 ]

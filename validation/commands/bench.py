@@ -18,14 +18,23 @@ def register(sub) -> None:
         "at rtol 1e-13), the sweep + Newton design-loop time and the issue's targets. Takes a "
         "few minutes (exact rolling for every point dominates); --quick runs a 5 x 6 sub-grid.",
     )
-    p.add_argument("--quick", action="store_true",
-                   help="5 x 6 sub-grid (every 5th width and speed), ~20 s; the design loop "
-                   "still uses the full grid")
-    p.add_argument("--threads", type=int, default=1, metavar="N",
-                   help="threads for mujoco.rollout (default %(default)s; the fast path is numpy "
-                   "on one thread)")
-    p.add_argument("--json", action="store_true",
-                   help="print the summary (with per-point errors) as JSON")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="5 x 6 sub-grid (every 5th width and speed), ~20 s; the design loop "
+        "still uses the full grid",
+    )
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        metavar="N",
+        help="threads for mujoco.rollout (default %(default)s; the fast path is numpy "
+        "on one thread)",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print the summary (with per-point errors) as JSON"
+    )
     p.set_defaults(func=run)
 
 

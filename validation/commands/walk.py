@@ -1,0 +1,138 @@
+"""``testbed walk``: the parametric MuJoCo biped walking, against the reduced model (Section IV)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "walk",
+        help="walk the MuJoCo biped and compare every step with the reduced model",
+        description="Walk the parametric MuJoCo biped (controller: validation/walking_controller.py)"
+        " for a warm-up plus N steps, predict every step after the warm-up with the reduced model "
+        "(one-step-ahead and free-running, swing leg compensated and not) and write the per-step "
+        "table. --study runs the whole report section (fidelity study over the legs' mass share, "
+        "figures, rendered strip).",
+    )
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=20,
+        help="steps compared after the warm-up (default %(default)s)",
+    )
+    p.add_argument(
+        "--warmup",
+        type=int,
+        default=10,
+        help="warm-up steps from the start state (default %(default)s)",
+    )
+    p.add_argument(
+        "--leg-share",
+        type=float,
+        default=0.3,
+        help="legs' share of the total mass, in (0, 1) (default %(default)s)",
+    )
+    p.add_argument(
+        "--out",
+        default="walk_out",
+        help="folder for the tables (and figures with --study) (default %(default)s)",
+    )
+    p.add_argument(
+        "--video",
+        default=None,
+        metavar="OUT.mp4",
+        help="also render the walk to an MP4 (or .gif) video",
+    )
+    p.add_argument(
+        "--study",
+        action="store_true",
+        help="run the full walking section: all leg shares, figures, strip",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from validation.walking import Variant, comparison_table, geometry_table, predict_variants
+    from validation.walking_controller import GaitParams, WalkerDesign, walk
+    from validation.walking_report import gait_summary, walking_section, write_video
+
+    if args.steps < 1 or args.warmup < 1:
+        raise ValueError(f"--steps and --warmup must be >= 1, got {args.steps} and {args.warmup}")
+    if not 0.0 < args.leg_share < 1.0:
+        raise ValueError(f"--leg-share must lie strictly between 0 and 1, got {args.leg_share}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    design = WalkerDesign().with_leg_mass_fraction(args.leg_share)
+    params = GaitParams()
+    if args.study:
+        sec = walking_section(out, steps=args.steps, warmup=args.warmup, progress=print)
+        (out / "walking_summary.json").write_text(json.dumps(sec.summary, indent=2, default=float))
+        print(sec.text)
+        print(sec.checks_table().to_string(index=False))
+        return 0 if sec.passed else 1
+    n = args.warmup + args.steps
+    if args.video:
+        path, run_ = write_video(design, params, Path(args.video), steps=n)
+        print(f"video: {path}")
+    else:
+        run_ = walk(design, params, steps=n)
+    summ = gait_summary(run_, warmup=args.warmup)
+    run_.step_table().to_csv(out / "walk_mujoco_steps.csv", index=False)
+    rows = {}
+    if len(run_.completed_steps) > args.warmup + 1:
+        variants = [Variant(m, c) for m in ("one_step", "free") for c in (False, True)]
+        preds = predict_variants([run_], variants, first_step=args.warmup)
+        for v in variants:
+            tab = comparison_table(preds[(0, v)])
+            name = f"walk_reduced_{v.mode}_{'compensated' if v.compensated else 'plain'}.csv"
+            tab.to_csv(out / name, index=False)
+            ok = tab["status"].str.startswith("foot_strike")
+            rows[v.label] = {
+                "steps_predicted": int(ok.sum()),
+                "steps_compared": len(tab),
+                "trail_rms_mm": float(tab.loc[ok, "trail_rms_mm"].mean()),
+                "post_impact_axis_rel_err": float(tab.loc[ok, "w_plus_rel_err"].mean()),
+                "step_time_abs_err_ms": float(1e3 * tab.loc[ok, "step_time_err_s"].abs().mean()),
+                "energy_lost_err_J": float(tab.loc[ok, "energy_lost_err_J"].mean()),
+            }
+        geo = geometry_table(run_, preds[(0, variants[0])])
+        geo.to_csv(out / "walk_geometry.csv", index=False)
+        steady = geo[geo["step"] >= args.warmup]
+        summ["eq29_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err29_deg"])))
+        summ["eq30_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err30_deg"])))
+    summ["reduced_model"] = rows
+    if args.json:
+        print(json.dumps(summ, indent=2, default=float))
+    else:
+        print(
+            f"walker: legs {100 * args.leg_share:g} % of {design.total_mass:g} kg; "
+            f"stopped: {summ['stop_reason']} after {summ['steps_without_fall']} steps "
+            f"({run_.message})"
+        )
+        print(
+            f"  after {args.warmup} warm-up steps: period {summ['period_s']:.3f} s, step length "
+            f"{summ['step_length_m']:.3f} m, width {summ['step_width_m']:.3f} m, speed "
+            f"{summ['speed_m_s']:.3f} m/s, heading {summ['heading_error_deg']:+.2f} deg "
+            f"(drift {summ['heading_drift_deg_per_stride']:+.3f} deg/stride)"
+        )
+        if "eq29_err_max_abs_deg" in summ:
+            print(
+                f"  walking direction, max |error|: Eq. 29 {summ['eq29_err_max_abs_deg']:.2f} "
+                f"deg, Eq. 30 {summ['eq30_err_max_abs_deg']:.2f} deg"
+            )
+        for lab, r in rows.items():
+            print(
+                f"  reduced model, {lab}: {r['steps_predicted']}/{r['steps_compared']} steps, "
+                f"trail {r['trail_rms_mm']:.2f} mm RMS, rolling axis "
+                f"{100 * r['post_impact_axis_rel_err']:.2f} %, step time "
+                f"{r['step_time_abs_err_ms']:.1f} ms, impact energy {r['energy_lost_err_J']:+.3f} J"
+            )
+        print(
+            f"  tables: {out}/walk_*.csv; wall {run_.wall_s:.1f} s for {run_.t_end:.1f} s simulated"
+        )
+    return 1 if run_.fell else 0
