@@ -222,8 +222,9 @@ def package_dirs() -> list[str]:
 # ----------------------------------------------------------------------------------------------
 
 
-def _valid(kind: str, name: str, valid: Iterable[str]) -> ValueError:
-    return ValueError(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(valid)}")
+def _valid(kind: str, name: str, valid: Iterable[str], owner: str | None = None) -> ValueError:
+    where = f" of {owner}" if owner else ""
+    return ValueError(f"unknown {kind} {name!r}{where}; valid {kind}s{where}: {', '.join(valid)}")
 
 
 def _posture_key(name: str) -> str:
@@ -302,7 +303,7 @@ class Robot:
         """The canonical (hyphenated) name of a posture; ValueError listing the valid ones."""
         key = _posture_key(name)
         if key not in self.postures:
-            raise _valid(f"posture of {self.name}", name, self.postures)
+            raise _valid("posture", name, self.postures, self.name)
         return key
 
     def posture(self, name: str) -> np.ndarray:
@@ -314,12 +315,12 @@ class Robot:
 
     def joint_id(self, name: str) -> int:
         if not self.model.existJointName(name):
-            raise _valid(f"joint of {self.name}", name, list(self.model.names)[1:])
+            raise _valid("joint", name, list(self.model.names)[1:], self.name)
         return int(self.model.getJointId(name))
 
     def frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):
-            raise _valid(f"frame of {self.name}", name, [f.name for f in self.model.frames])
+            raise _valid("frame", name, [f.name for f in self.model.frames], self.name)
         return int(self.model.getFrameId(name))
 
     def subtree(self, joint: str | int) -> tuple[int, ...]:
@@ -464,7 +465,7 @@ def _frame_pose(robot: Robot, q, frame: str, poses, joints) -> np.ndarray:
         return homogeneous(None, _com_world(robot, q, poses, joints))
     if not robot.model.existFrame(frame):
         valid = [*SPECIAL_FRAMES, *(f.name for f in robot.model.frames)]
-        raise _valid(f"frame of {robot.name}", frame, valid)
+        raise _valid("frame", frame, valid, robot.name)
     data = robot.new_data()
     pin.framesForwardKinematics(robot.model, data, q)
     return np.array(data.oMf[robot.model.getFrameId(frame)].homogeneous)

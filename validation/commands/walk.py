@@ -36,7 +36,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--out",
-        default="walk_out",
+        default="out/walk",
         help="folder for the tables (and figures with --study) (default %(default)s)",
     )
     p.add_argument(
