@@ -41,6 +41,8 @@ __all__ = [
     "steepest_descent",
     "newton_solve",
     "verify_with_reference",
+    "solve_optimum",
+    "design_point",
     "reproduce_paper_optimum",
     "PAPER_OPTIMUM",
 ]
@@ -425,8 +427,19 @@ def newton_solve(
     )
 
 
-def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> dict:
-    """Re-run a design point with the adaptive reference integrator (DOP853, events on)."""
+def solve_optimum(
+    setup: Section5Setup, evaluator: Evaluator | None = None, *, tol: float = 1e-9
+) -> tuple[SweepResult, OptimResult]:
+    """The sweep, then Newton's method from its best grid point: the Section V optimum."""
+    ev = evaluator or Evaluator(setup)
+    sw = sweep(setup, ev)
+    b = sw.best()
+    return sw, newton_solve(setup, [b["width_m"], b["speed_rad_s"]], tol=tol, evaluator=ev)
+
+
+def design_point(setup: Section5Setup, x) -> tuple[RigidBody, np.ndarray]:
+    """The body with its foot of width ``x[0]`` and its initial rolling state (no spin, contact at
+    ``r_0(0) = 0``) for the initial speed ``x[1]``: what both simulators start from."""
     width, speed = map(float, x)
     body = setup.rigid_body(width)
     y0 = initial_state(
@@ -437,6 +450,12 @@ def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> di
         spin="no_spin",
         contact=[0.0, 0.0],
     )
+    return body, y0
+
+
+def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> dict:
+    """Re-run a design point with the adaptive reference integrator (DOP853, events on)."""
+    body, y0 = design_point(setup, x)
     res = simulate_rolling(
         body,
         "right",
@@ -540,9 +559,8 @@ def reproduce_paper_optimum(
         }
         if ok_solve:
             s = replace(setup, gamma_deg=(float(z[0]), float(pitch)), beta_deg=float(z[1]))
-            sw = sweep(s, ev)
+            sw, nt = solve_optimum(s, ev)
             b = sw.best()
-            nt = newton_solve(s, [b["width_m"], b["speed_rad_s"]], evaluator=ev)
             row.update(
                 {
                     "sweep_best_width_m": float(b["width_m"]),

@@ -253,20 +253,9 @@ def run_section5(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     if case.params["beta_deg"] is not None:
         kw["beta_deg"] = case.params["beta_deg"]
     setup = design.default_setup(**kw)
-    ev = design.Evaluator(setup)
-    sw = design.sweep(setup, ev)
-    b = sw.best()
-    opt = design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], evaluator=ev)
+    _, opt = design.solve_optimum(setup)
     width, speed = map(float, opt.x)
-    body = setup.rigid_body(width)
-    y0 = initial_state(
-        body,
-        "right",
-        setup.orientation,
-        setup.initial_angular_velocity(speed),
-        spin="no_spin",
-        contact=[0.0, 0.0],
-    )
+    body, y0 = design.design_point(setup, opt.x)
     sec = _roll_section(
         case,
         body,
@@ -379,11 +368,7 @@ def run_drops(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     setup = design.default_setup()
     width = p["width_m"]
     if width is None:
-        ev = design.Evaluator(setup)
-        b = design.sweep(setup, ev).best()
-        width = float(
-            design.newton_solve(setup, [b["width_m"], b["speed_rad_s"]], evaluator=ev).x[0]
-        )
+        width = float(design.solve_optimum(setup)[1].x[0])
     body = setup.rigid_body(width)
     prof = _profile(case)
     e = _profile_restitution(prof)

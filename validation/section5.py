@@ -118,10 +118,7 @@ def run_design_study(
             p = summary["reproduction_pick"]
             s2 = replace(setup, gamma_deg=(p["roll_deg"], p["pitch_deg"]), beta_deg=p["beta_deg"])
             ev2 = design.Evaluator(s2)
-            sw2 = design.sweep(s2, ev2)
-            nt2 = design.newton_solve(
-                s2, [sw2.best()["width_m"], sw2.best()["speed_rad_s"]], evaluator=ev2
-            )
+            sw2, nt2 = design.solve_optimum(s2, ev2)
             fig_trails(
                 s2,
                 ev2,
