@@ -8,8 +8,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from reduced_model.conventions import (
     SWAP,
@@ -43,18 +41,12 @@ from reduced_model.spatial import (
     transform_wrench,
 )
 
+from .generators import poses, quats, random_box_body, vec6
+
 # O(1) inputs, a handful of flops: differences are pure round-off.
 MACHINE_ATOL = 1e-12
 
-_f = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
-vec3 = arrays(np.float64, 3, elements=_f)
-vec6 = arrays(np.float64, 6, elements=_f)
-poses = st.tuples(vec3, vec3).map(lambda rp: homogeneous(so3_exp(rp[0]), rp[1]))
-unit_quats = (
-    arrays(np.float64, 4, elements=_f)
-    .filter(lambda q: np.linalg.norm(q) > 1e-3)
-    .map(lambda q: q / np.linalg.norm(q))
-)
+unit_quats = quats.map(lambda q: q / np.linalg.norm(q))
 SETTINGS = settings(max_examples=50, deadline=None)
 
 
@@ -148,17 +140,7 @@ def test_ad_and_its_dual_match_pinocchio_cross_products(T1, T2):
 
 
 def random_body(rng) -> tuple[float, np.ndarray, np.ndarray]:
-    mass = rng.uniform(0.5, 20)
-    dims = rng.uniform(0.1, 1.0, 3)
-    moments = (
-        mass
-        / 12
-        * np.array(
-            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
-        )
-    )
-    Q = so3_exp(rng.normal(size=3))
-    return mass, rng.normal(size=3) * 0.3, Q @ np.diag(moments) @ Q.T
+    return random_box_body(rng, mass_range=(0.5, 20), dims_range=(0.1, 1.0), com_scale=0.3)
 
 
 @pytest.mark.parametrize("seed", range(10))

@@ -23,6 +23,8 @@ from reduced_model.inertia import (
 )
 from reduced_model.spatial import Ad, hat, homogeneous, inverse_pose, so3_exp
 
+from .generators import random_box_body
+
 # Inertias of O(1..100) kg m^2 built with a few dozen flops: relative round-off ~1e-15.
 RTOL = 1e-12
 
@@ -36,17 +38,7 @@ def assert_close(a, b, *, rtol: float = RTOL, atol: float = 1e-13):
 
 def random_body(rng):
     """A random physical body: box-like principal moments, random axes and centre of mass."""
-    mass = rng.uniform(0.2, 50.0)
-    dims = rng.uniform(0.05, 1.0, 3)
-    moments = (
-        mass
-        / 12
-        * np.array(
-            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
-        )
-    )
-    Q = so3_exp(rng.normal(size=3))
-    return mass, rng.normal(size=3) * 0.5, Q @ np.diag(moments) @ Q.T
+    return random_box_body(rng, mass_range=(0.2, 50.0), dims_range=(0.05, 1.0), com_scale=0.5)
 
 
 def random_pose(rng):

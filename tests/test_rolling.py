@@ -24,6 +24,7 @@ from reduced_model.spatial import (
     so3_exp,
 )
 
+from .generators import box_moments
 from .independent_rolling import NewtonEulerRolling
 
 
@@ -34,15 +35,8 @@ def random_rotation(rng, scale=np.pi):
 def random_inertia(rng, mass, radius):
     """Physical rotational inertia: a random box-like mass distribution, randomly rotated."""
     dims = rng.uniform(0.3, 1.0, 3) * radius
-    moments = (
-        mass
-        / 12
-        * np.array(
-            [dims[1] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[2] ** 2, dims[0] ** 2 + dims[1] ** 2]
-        )
-    )
     Q = random_rotation(rng)
-    return Q @ np.diag(moments) @ Q.T
+    return Q @ np.diag(box_moments(mass, dims)) @ Q.T
 
 
 def random_stable_case(seed, spin):

@@ -9,7 +9,6 @@ import pytest
 import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from reduced_model.spatial import (
     Ad,
@@ -17,7 +16,6 @@ from reduced_model.spatial import (
     ad,
     ad_dual,
     hat,
-    homogeneous,
     inverse_pose,
     matrix_to_quat,
     quat_conjugate,
@@ -36,15 +34,11 @@ from reduced_model.spatial import (
     vee,
 )
 
+from .generators import poses, quats, vec3, vec6
+
 # O(1) inputs and a few dozen flops per result: round-off stays far below this.
 MACHINE_ATOL = 1e-12
 
-_f = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
-vec3 = arrays(np.float64, 3, elements=_f)
-vec6 = arrays(np.float64, 6, elements=_f)
-# Rotation vectors up to |w| = 2 * sqrt(3) ~ 3.46 > pi: exercises the wrap-around of the log.
-poses = st.tuples(vec3, vec3).map(lambda rp: homogeneous(so3_exp(rp[0]), rp[1]))
-quats = arrays(np.float64, 4, elements=_f).filter(lambda q: np.linalg.norm(q) > 1e-3)
 
 SETTINGS = settings(max_examples=60, deadline=None)
 
