@@ -57,6 +57,8 @@ __all__ = [
     "potential_energy",
     "mass_matrix",
     "mass_matrix_paper",
+    "velocity_map",
+    "generalized_velocity_paper",
     "locked_inertia_from_mass_matrix",
     "locked_inertia_from_bodies",
     "sample",
@@ -296,16 +298,26 @@ def mass_matrix(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
     return M
 
 
-def mass_matrix_paper(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
-    """The mass matrix of Eq. (6) in the paper's coordinates ``Tbar = (T_b0_b, qdot)``:
-    ``M_paper = K^T M_mj K`` with ``K`` from :func:`reduced_model.conventions.mujoco_velocity_map`.
-    Requires the free joint's dofs to come first (true for every model built here)."""
+def velocity_map(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """``K`` with ``qvel = K Tbar`` at the current base orientation, ``Tbar = (T_b0_b, qdot)``
+    (Eq. 3; :func:`reduced_model.conventions.mujoco_velocity_map`). Requires the free joint's
+    dofs to come first (true for every model built here)."""
     if sim.free_dof_adr != 0:
         raise ValueError(f"model {sim.name!r}: the free joint's dofs are not the first ones")
     R = data.xmat[sim.base_id].reshape(3, 3)
-    K = mujoco_velocity_map(R, sim.model.nv - 6)
-    M = mass_matrix(sim, data)
-    return K.T @ M @ K
+    return mujoco_velocity_map(R, sim.model.nv - 6)
+
+
+def generalized_velocity_paper(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """``Tbar = K^-1 qvel``: the base twist in the base frame (angular, linear), then joint rates."""
+    return np.linalg.solve(velocity_map(sim, data), data.qvel)
+
+
+def mass_matrix_paper(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
+    """The mass matrix of Eq. (6) in the paper's coordinates ``Tbar = (T_b0_b, qdot)``:
+    ``M_paper = K^T M_mj K`` with ``K`` from :func:`velocity_map`."""
+    K = velocity_map(sim, data)
+    return K.T @ mass_matrix(sim, data) @ K
 
 
 def locked_inertia_from_mass_matrix(sim: SimModel, data: mujoco.MjData) -> np.ndarray:

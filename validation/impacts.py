@@ -30,7 +30,6 @@ import pandas as pd
 
 from mujoco_models import state as mjs
 from mujoco_models.sim_model import SimModel
-from reduced_model.conventions import mujoco_velocity_map
 from reduced_model.impact import ContactRows, impact
 
 __all__ = [
@@ -172,15 +171,7 @@ def _contact_rows(sim: SimModel, data: mujoco.MjData, foot: str) -> tuple[np.nda
     m = sim.model
     jacp = np.zeros((3, m.nv))
     mujoco.mj_jac(m, data, jacp, None, p_foot, sim.body_id(sim.foot_bodies[foot]))
-    R = data.xmat[sim.base_id].reshape(3, 3)
-    K = mujoco_velocity_map(R, m.nv - 6)
-    return jacp @ K, p_foot
-
-
-def _tbar(sim: SimModel, data: mujoco.MjData) -> np.ndarray:
-    R = data.xmat[sim.base_id].reshape(3, 3)
-    K = mujoco_velocity_map(R, sim.model.nv - 6)
-    return np.linalg.solve(K, data.qvel)
+    return jacp @ mjs.velocity_map(sim, data), p_foot
 
 
 def measure_impact(
@@ -197,7 +188,7 @@ def measure_impact(
     d = sim.make_data()
     rec.restore(d, i_pre)
     M = mjs.mass_matrix_paper(sim, d)
-    Tb = _tbar(sim, d)
+    Tb = mjs.generalized_velocity_paper(sim, d)
     A, p_contact = _contact_rows(sim, d, foot)
     I_locked = M[:6, :6]
     rows = [ContactRows(normal=2, tangential=(0, 1))]
@@ -227,7 +218,7 @@ def measure_impact(
     rec.restore(d, i_post)
     ke_post = mjs.kinetic_energy(sim, d)
     e_post = ke_post + mjs.potential_energy(sim, d)
-    T_post = _tbar(sim, d)
+    T_post = mjs.generalized_velocity_paper(sim, d)
     lost_meas = e_pre - e_post
     row = {
         "impact": index,
