@@ -157,7 +157,7 @@ def test_cli_validate(capsys):
 
 
 def test_report_writes_markdown_html_and_provenance(tmp_path):
-    from validation.report import build_report
+    from validation.report.build import build_report
 
     res = build_report(tmp_path, sections={"robots", "locked_biped"})
     assert res["failed"] == []

@@ -65,7 +65,7 @@ from reduced_model.body import GRAVITY  # noqa: E402
 from reduced_model.fast import BatchedEllipsoidFoot  # noqa: E402
 from reduced_model.rolling import initial_state, simulate_rolling  # noqa: E402
 
-from .study import Check, Section  # noqa: E402
+from .report.section import Check, Section  # noqa: E402
 
 __all__ = [
     "MUJOCO_VARIANTS",

@@ -31,7 +31,7 @@ from mujoco_models.single_body import build_single_body  # noqa: E402
 
 from . import harness  # noqa: E402
 from .cases import load_validation_case  # noqa: E402
-from .study import Check, Section  # noqa: E402
+from .report.section import Check, Section  # noqa: E402
 
 __all__ = ["convergence_table", "convergence_section", "SERIES"]
 

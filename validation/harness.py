@@ -1,7 +1,7 @@
 """The case runner: one description, the reduced model and MuJoCo from the same initial state,
 aligned in time, compared, and checked against the case's regression bounds.
 
-Each case kind has a runner returning a :class:`~validation.study.Section` (metrics in
+Each case kind has a runner returning a :class:`~validation.report.section.Section` (metrics in
 ``summary['metrics']``, tables, figures, checks). :func:`run_case` dispatches on the kind.
 """
 
@@ -28,7 +28,7 @@ from reduced_model.spatial import homogeneous, quat_to_matrix, so3_exp  # noqa: 
 from . import impacts as imp  # noqa: E402
 from .cases import ValidationCase  # noqa: E402
 from .metrics import align_in_time, orientation_errors, trail_deviation  # noqa: E402
-from .study import Check, Section  # noqa: E402
+from .report.section import Check, Section  # noqa: E402
 
 __all__ = ["run_case", "compare_roll", "RUNNERS"]
 

@@ -3,7 +3,7 @@ predictions, the gait geometry of Section IV-A, the fidelity study over the legs
 figures, a rendered strip and (for ``testbed walk --video``) an MP4.
 
 Everything is computed by :func:`run_study`; :func:`walking_section` turns it into a
-:class:`validation.study.Section` with tables, figures and checks.
+:class:`validation.report.section.Section` with tables, figures and checks.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .study import Check, Section  # noqa: E402
+from .report.section import Check, Section  # noqa: E402
 from .walking import (  # noqa: E402
     StepPrediction,
     Variant,

@@ -19,7 +19,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from validation.report import build_report
+    from validation.report.build import build_report
 
     res = build_report(
         args.out,

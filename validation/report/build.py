@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .study import Check, Section, failed_checks
+from .section import Check, Section, failed_checks
 
 __all__ = ["build_report", "provenance", "markdown_table"]
 
@@ -177,7 +177,7 @@ def models_section(fig_dir: Path) -> Section:
 
 
 def design_section(fig_dir: Path, progress=None) -> Section:
-    from .section5 import run_design_study
+    from ..section5 import run_design_study
 
     s = run_design_study(out_dir=fig_dir, progress=progress)
     st, o = s["setup"], s["optimum"]
@@ -380,9 +380,9 @@ def _write(sections: list[Section], prov: dict, root: Path, wall_s: float) -> No
 
 def build_report(out_dir: str | Path = "reports", *, progress=None, sections=None) -> dict:
     """Run everything and write the report. ``sections`` may restrict to some keys."""
-    from .cases import load_validation_case, validation_case_paths
-    from .convergence import convergence_section
-    from .harness import run_case
+    from ..cases import load_validation_case, validation_case_paths
+    from ..convergence import convergence_section
+    from ..harness import run_case
 
     t_all = time.perf_counter()
     say = progress or (lambda m: None)
