@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import tomllib
+from typing import Literal
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from validation.cases import (
     validation_case_paths,
 )
 from validation.cli import main
-from validation.harness import run_case
+from validation.kinds import run_case
 
 CASES = sorted(validation_case_paths())
 
@@ -169,3 +170,116 @@ def test_report_writes_markdown_html_and_provenance(tmp_path):
     assert "<table" in page and "locked_biped.png" in page
     prov = json.loads((tmp_path / "provenance.json").read_text())
     assert prov["packages"]["mujoco"].startswith("4.")
+
+
+# ----------------------------------------------------------------------------------------------
+# the kind registry: one module per kind, the case-file schema derived from its dataclass
+# ----------------------------------------------------------------------------------------------
+
+UNIT_SUFFIXES = {
+    "_mm": "mm",
+    "_mrad": "mrad",
+    "_rad_s": "rad/s",
+    "_mJ": "mJ",
+    "_mm_s": "mm/s",
+    "_um": "um",
+    "_m": "m",
+    "_ms": "ms",
+}
+
+
+def test_every_kind_module_registers_one_kind_with_typed_params_and_units():
+    import dataclasses
+    import pkgutil
+
+    import validation.kinds as kinds
+
+    modules = {
+        f"validation.kinds.{m.name}"
+        for m in pkgutil.iter_modules(kinds.__path__)
+        if not m.name.startswith("_")
+    }
+    assert {k.module for k in kinds.KINDS.values()} == modules
+    assert len(kinds.KINDS) == len(modules)
+    for name, kind in kinds.KINDS.items():
+        assert kind.name == name
+        assert dataclasses.is_dataclass(kind.params)
+        assert kind.params.__dataclass_params__.frozen, name
+        assert kind.metrics and all(isinstance(u, str) and u for u in kind.metrics.values())
+        for metric, unit in kind.metrics.items():
+            # the longest unit suffix of the name is the declared unit
+            suffix = max((s for s in UNIT_SUFFIXES if metric.endswith(s)), key=len, default=None)
+            if suffix is not None and unit not in ("1", "count"):
+                assert UNIT_SUFFIXES[suffix] == unit, (name, metric, unit)
+
+
+def test_case_params_are_the_kinds_dataclass():
+    from validation.kinds import KINDS
+
+    for n in CASES:
+        case = load_validation_case(n)
+        assert isinstance(case.params, KINDS[case.kind].params)
+    rock = load_validation_case("rocking_biped").params
+    assert rock.tilt_rad == 0.05 and rock.foot_semi_axes == (0.25, 0.06, 0.03)
+    assert load_validation_case("drops_section5").params.width_m is None  # the default
+
+
+def test_a_new_kind_gets_its_schema_from_its_dataclass(monkeypatch):
+    """A kind registered from one dataclass: defaults, types, choices and constraints are read
+    from its fields, with the same error wording as the bundled kinds."""
+    from dataclasses import dataclass
+
+    import validation.kinds as kinds
+    from validation.kinds import param, register
+
+    monkeypatch.setattr(kinds, "KINDS", dict(kinds.KINDS))
+
+    @dataclass(frozen=True, kw_only=True)
+    class SpinParams:
+        rate: float = param(positive=True)  # required
+        mode: Literal["up", "down"] = param("up")
+        span: tuple[float, float] = param((0.1, 0.2), positive=True, increasing=True)
+        repeat: int = param(3, nonnegative=True)
+        verbose: bool = param(False)
+
+    @register("spin_test", params=SpinParams, metrics={"spin_err_mm": "mm"})
+    def run(case, fig_dir=None, progress=None):
+        raise AssertionError("not run")
+
+    base = {"name": "s", "validation": {"kind": "spin_test", "rate": 2}}
+    case = parse_validation_case(base, "s.toml")
+    assert case.params == SpinParams(rate=2.0)
+    assert isinstance(case.params.rate, float)
+    bad = [
+        ({"rate": None}, "missing field 'validation.rate'"),
+        ({"rate": -1.0}, "'validation.rate' must be > 0"),
+        (
+            {"mode": "sideways"},
+            "'validation.mode' is 'sideways'; expected one of \\['up', 'down'\\]",
+        ),
+        ({"span": [0.3, 0.2]}, "'validation.span' must be a range"),
+        ({"span": [-0.3, 0.2]}, "'validation.span' must be positive"),
+        ({"repeat": -1}, "'validation.repeat' must be >= 0"),
+        ({"verbose": 1}, "'validation.verbose' must be true or false"),
+    ]
+    for edit, match in bad:
+        v = {**base["validation"], **edit}
+        v = {k: x for k, x in v.items() if x is not None}
+        with pytest.raises(CaseError, match=match):
+            parse_validation_case({"name": "s", "validation": v}, "s.toml")
+    with pytest.raises(CaseError, match="known metrics: \\['spin_err_mm'\\]"):
+        parse_validation_case({**base, "tolerances": {"trail_max_mm": 1.0}}, "s.toml")
+
+
+def test_kinds_and_their_figures_do_not_use_pyplot():
+    """Figures are drawn on matplotlib.figure.Figure: importing every kind, the convergence study
+    and their figure modules leaves pyplot unimported (no global state, no backend switch)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, validation.kinds, validation.convergence, validation.figures.roll, "
+        "validation.figures.drops, validation.figures.biped, validation.figures.convergence; "
+        "assert 'matplotlib.pyplot' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

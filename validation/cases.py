@@ -8,7 +8,8 @@ A validation case is a TOML file in ``validation/cases/`` (copy one to make your
 
     [validation]
     kind = "roll"            # roll | section5_optimum | drops | locked_biped | rocking | humanoid_drop
-    # ... kind-specific parameters (see KINDS below and the bundled files)
+    # ... kind-specific parameters: the fields of the kind's parameter dataclass
+    # (validation/kinds/<kind>.py), with their defaults; see also the bundled files
 
     [mujoco]
     profile = "near_rigid"   # a contact profile of mujoco_models.profiles
@@ -20,126 +21,26 @@ A validation case is a TOML file in ``validation/cases/`` (copy one to make your
 Kinds ``roll`` also carry the rolling sections ``[body]``, ``[feet]``, ``[initial]``, ``[run]`` of
 :mod:`reduced_model.case`. Every field is checked: a missing or unknown field, an unknown model or
 profile, or a non-physical value is an error naming the field.
+
+The ``[validation]`` schema is not written here: it is derived from the kind's frozen parameter
+dataclass (:mod:`validation.kinds`), field by field, from the field's type (``float``, ``int``,
+``str``, ``bool``, ``Literal`` choices, ``tuple[float, ...]`` vectors, ``dict[str, float]``
+tables, each optionally ``| None``) and its metadata (:func:`validation.kinds.param`). The metrics
+allowed in ``[tolerances]`` are the kind's declared metrics.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Literal
 
 from reduced_model.case import CaseError, FieldReader, RollingCase, load_toml, parse_rolling_case
 
 CASES_DIR = Path(__file__).with_name("cases")
-
-#: kind -> (parameter spec, metric names allowed in [tolerances]).
-#: A parameter spec maps a key to (type, default, constraint); type is one of "number", "integer",
-#: "string", "vector2", "vector3", "table", "boolean"; constraint is None, "positive",
-#: "nonnegative", "increasing_positive" (a range), "robot" (a robot name) or a tuple of choices.
-#: Metrics of every reduced-vs-MuJoCo roll comparison (harness.compare_roll).
-ROLL_METRICS = (
-    "trail_max_mm",
-    "trail_rms_mm",
-    "trail_end_mm",
-    "trail_frechet_mm",
-    "orientation_max_mrad",
-    "com_max_mm",
-    "angvel_max_rad_s",
-    "energy_drift_mujoco_mJ",
-    "slip_max_mm_s",
-    "penetration_max_um",
-    "reduced_energy_drift_rel",
-)
-
-KINDS: dict[str, tuple[dict, tuple[str, ...]]] = {
-    "roll": (
-        {"body_origin": ("string", "as_given", ("as_given", "com"))},
-        ROLL_METRICS,
-    ),
-    "section5_optimum": (
-        {
-            "robot": ("string", None, None),
-            "posture": ("string", None, None),
-            "gamma_deg": ("vector2", None, None),
-            "beta_deg": ("number", None, None),
-        },
-        (*ROLL_METRICS, "d_reduced_m", "d_mujoco_mm"),
-    ),
-    "drops": (
-        {
-            "count": ("integer", 24, "positive"),
-            "seed": ("integer", 0, "nonnegative"),
-            "width_m": ("number", None, "positive"),
-            "tilt_deg_max": ("number", 12.0, "nonnegative"),
-            "down_speed_range": ("vector2", [0.2, 1.0], "increasing_positive"),
-            "lateral_speed_max": ("number", 0.2, "nonnegative"),
-            "angular_speed_max": ("number", 1.0, "nonnegative"),
-            "gap_mm": ("number", 1.0, "positive"),
-        },
-        (
-            "impacts",
-            "loss_rel_err_eq27_max",
-            "loss_rel_err_eq27_mean",
-            "loss_rel_err_eq17_max",
-            "eq26_vs_eq27_max",
-            "twist_err_rel_max",
-        ),
-    ),
-    "locked_biped": (
-        {
-            "posture": ("table", {}, None),
-            "tilt_rad": ("number", 0.06, None),
-            "duration": ("number", 0.45, "positive"),
-            "total_mass": ("number", 40.0, "positive"),
-            "leg_mass_fraction": ("number", 0.3, "positive"),
-        },
-        (
-            "weld_vs_single_pos_mm",
-            "weld_vs_single_rot_mrad",
-            "reduced_trail_max_mm",
-            "strike_time_err_ms",
-            "post_impact_twist_rel_err",
-            "impacts",
-        ),
-    ),
-    "rocking": (
-        {
-            "posture": ("table", {}, None),
-            "tilt_rad": ("number", 0.04, None),
-            "roll_rate": ("number", 0.0, None),
-            "duration": ("number", 6.0, "positive"),
-            "total_mass": ("number", 40.0, "positive"),
-            "leg_mass_fraction": ("number", 0.3, "positive"),
-            "foot_semi_axes": ("vector3", None, "positive"),
-        },
-        (
-            "impacts",
-            "energy_after_rel_err_max",
-            "loss_rel_err_eq27_max",
-            "impact_time_err_max_ms",
-            "reduced_impacts",
-        ),
-    ),
-    "humanoid_drop": (
-        {
-            "robot": ("string", "talos", "robot"),
-            "posture": ("string", "half-sitting", None),
-            "count": ("integer", 6, "positive"),
-            "seed": ("integer", 0, "nonnegative"),
-            "tilt_deg_max": ("number", 8.0, "positive"),
-            "down_speed_range": ("vector2", [0.3, 1.0], "increasing_positive"),
-            "kp": ("number", 3000.0, "positive"),
-            "kv": ("number", 30.0, "nonnegative"),
-            "gap_mm": ("number", 1.0, "positive"),
-        },
-        (
-            "impacts",
-            "loss_rel_err_eq27_max",
-            "loss_rel_err_eq17_max",
-            "eq26_vs_eq27_max",
-            "measured_between_fraction",
-        ),
-    ),
-}
 
 
 @dataclass(frozen=True)
@@ -149,13 +50,14 @@ class Bound:
     kind: str  # "<=" or ">="
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, kw_only=True)
 class ValidationCase:
     name: str
     description: str
     kind: str
     path: Path
-    params: dict
+    #: the kind's frozen parameter dataclass (e.g. :class:`validation.kinds.drops.DropsParams`)
+    params: Any
     profile: str
     profile_overrides: dict
     bounds: tuple[Bound, ...]
@@ -190,55 +92,86 @@ def validation_case_paths() -> dict[str, Path]:
     return out
 
 
-def _read_param(r: FieldReader, key: str, typ: str, default, constraint):
-    if typ == "number":
-        v = r.number(
-            key, default, positive=constraint == "positive", nonnegative=constraint == "nonnegative"
-        )
-    elif typ == "integer":
-        v = r.integer(
+def _field_type(hint) -> tuple[Any, bool]:
+    """``(type, optional)`` of a field annotation: ``X | None`` -> ``(X, True)``."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if len(args) != 1:
+            raise TypeError(f"internal: unsupported parameter type {hint!r}")
+        return args[0], True
+    return hint, False
+
+
+def _read_field(r: FieldReader, f: dataclasses.Field, hint):
+    """Read the parameter ``f`` (a field of a kind's parameter dataclass) from ``r``, checked by
+    its type and metadata (:func:`validation.kinds.param`)."""
+    key, meta = f.name, f.metadata
+    if f.default is not dataclasses.MISSING:
+        default = f.default
+    elif f.default_factory is not dataclasses.MISSING:
+        default = f.default_factory()
+    else:
+        default = ...
+    typ, _ = _field_type(hint)
+    origin = typing.get_origin(typ)
+    if typ is bool:
+        return r.boolean(key, default)
+    if typ is int:
+        minimum = 1 if meta.get("positive") else 0 if meta.get("nonnegative") else None
+        return r.integer(key, default, minimum=minimum)
+    if typ is float:
+        return r.number(
             key,
             default,
-            minimum=1 if constraint == "positive" else 0 if constraint == "nonnegative" else None,
+            positive=meta.get("positive", False),
+            nonnegative=meta.get("nonnegative", False),
         )
-    elif typ == "string":
-        choices = constraint if isinstance(constraint, tuple) else None
-        if constraint == "robot":
+    if typ is str or origin is Literal:
+        choices = typing.get_args(typ) if origin is Literal else None
+        if meta.get("robot"):
             from reduced_model.robots import robot_names
 
             choices = robot_names()
-        v = r.string(key, default, choices=choices)
-    elif typ == "boolean":
-        v = r.boolean(key, default)
-    elif typ in ("vector2", "vector3"):
-        n = 2 if typ == "vector2" else 3
+        return r.string(key, default, choices=choices)
+    if origin is tuple:
+        n = len(typing.get_args(typ))
         a = r.array(key, (n,), default)
         v = None if a is None else [float(x) for x in a]
-        if v is not None and constraint in ("positive", "increasing_positive") and min(v) <= 0:
+        if v is not None and meta.get("positive") and min(v) <= 0:
             raise r.error(key, f"must be positive, got {v}")
-        if v is not None and constraint == "increasing_positive" and not v[0] <= v[1]:
+        if v is not None and meta.get("increasing") and not v[0] <= v[1]:
             raise r.error(key, f"must be a range [low, high] with low <= high, got {v}")
-    elif typ == "table":
+        return None if v is None else tuple(v)
+    if origin is dict:
         v = r.raw(key, default)
         if not isinstance(v, dict):
             raise r.error(key, f"must be a table, got {v!r}")
         for k, x in v.items():
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise r.error(key, f"entry {k!r} must be a number (rad), got {x!r}")
-        v = {k: float(x) for k, x in v.items()}
-    else:
-        raise ValueError(f"internal: unknown parameter type {typ!r}")
-    return v
+        return {k: float(x) for k, x in v.items()}
+    raise TypeError(f"internal: unsupported parameter type {typ!r} of field {key!r}")
+
+
+def read_params(r: FieldReader, params_type: type):
+    """An instance of a kind's frozen parameter dataclass, every field read from ``r`` in the
+    order of declaration (the schema derived from the fields' types and metadata)."""
+    hints = typing.get_type_hints(params_type)
+    values = {f.name: _read_field(r, f, hints[f.name]) for f in dataclasses.fields(params_type)}
+    return params_type(**values)
 
 
 def parse_validation_case(data: dict, source: str, path: Path | None = None) -> ValidationCase:
     top = FieldReader(data, "", source)
     name = top.string("name")
     description = top.string("description", "")
+    from .kinds import KINDS, kind_names
+
     val = top.sub("validation")
-    kind = val.string("kind", choices=sorted(KINDS))
-    spec, metrics = KINDS[kind]
-    params = {k: _read_param(val, k, typ, default, con) for k, (typ, default, con) in spec.items()}
+    kind = val.string("kind", choices=kind_names())
+    spec = KINDS[kind]
+    metrics = spec.metrics
+    params = read_params(val, spec.params)
     val.finish()
     mj = top.sub("mujoco", required=False)
     profile, overrides = "near_rigid", {}
@@ -279,23 +212,23 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
                 bounds.append(Bound(key, tol.number(key), "<="))
         tol.finish()
     rolling = None
-    if kind == "roll":
+    if spec.rolling:
         rolling_data = {k: v for k, v in data.items()}
         rolling = parse_rolling_case(rolling_data, source)
         for k in ("body", "feet", "initial", "run"):
             top.raw(k, required=False)
     top.finish()
     return ValidationCase(
-        name,
-        description,
-        kind,
-        path or Path(source),
-        params,
-        profile,
-        overrides,
-        tuple(bounds),
-        rolling,
-        data,
+        name=name,
+        description=description,
+        kind=kind,
+        path=path or Path(source),
+        params=params,
+        profile=profile,
+        profile_overrides=overrides,
+        bounds=tuple(bounds),
+        rolling=rolling,
+        raw=data,
     )
 
 

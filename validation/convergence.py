@@ -19,19 +19,17 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from mujoco_models.profiles import get_profile
+from mujoco_models.single_body import build_single_body
 
-from mujoco_models.profiles import get_profile  # noqa: E402
-from mujoco_models.single_body import build_single_body  # noqa: E402
-
-from . import harness  # noqa: E402
-from .cases import load_validation_case  # noqa: E402
-from .report.section import Check, Section  # noqa: E402
+from .cases import load_validation_case
+from .compare import compare_roll, drop_states, run_drops
+from .figures.convergence import convergence_figure
+from .figures.style import save
+from .report.section import Check, Section
 
 __all__ = ["convergence_table", "convergence_section", "SERIES"]
 
@@ -49,7 +47,7 @@ def _drop_states(n_drops: int, seed: int = 11):
     setup = design.default_setup()
     body = setup.rigid_body(0.274)
     rng = np.random.default_rng(seed)
-    states = harness._drop_states(rng, n_drops, body, "right", 10.0, (0.3, 0.9), 0.15, 0.8, 1e-3)
+    states = drop_states(rng, n_drops, body, "right", 10.0, (0.3, 0.9), 0.15, 0.8, 1e-3)
     return body, [(H, T, None) for H, T in states]
 
 
@@ -62,7 +60,7 @@ def convergence_table(*, n_drops: int = 8, progress=None) -> pd.DataFrame:
         say(f"convergence: {series}, dt {dt * 1e3:g} ms, tau {tau * 1e3:g} ms, damping {zeta:g}")
         prof = get_profile("near_rigid", timestep=dt, time_constant=tau, damping_ratio=zeta)
         t0 = time.perf_counter()
-        m, *_ = harness.compare_roll(
+        m, *_ = compare_roll(
             roll_case.body,
             roll_case.stance,
             roll_case.initial_state(),
@@ -72,7 +70,7 @@ def convergence_table(*, n_drops: int = 8, progress=None) -> pd.DataFrame:
             sample_every_s=max(dt, 1e-3),
         )
         sim = build_single_body(body_d, "right", profile=prof)
-        df = harness._run_drops(sim, drops, restitution=None)
+        df = run_drops(sim, drops, restitution=None)
         rows.append(
             {
                 "series": series,
@@ -100,8 +98,6 @@ def convergence_section(fig_dir: Path | None, *, progress=None) -> Section:
     )
     sec.tables.append(("discrepancy per setting", tab))
     a = tab[tab["series"].str.startswith("A")]
-    b = tab[tab["series"].str.startswith("B")]
-    c = tab[tab["series"].str.startswith("C")]
     # The discrepancy must shrink along series A (the trail) from the coarsest to the finest point.
     sec.checks = [
         Check(
@@ -117,43 +113,7 @@ def convergence_section(fig_dir: Path | None, *, progress=None) -> Section:
     ]
     sec.summary = {"rows": tab.to_dict(orient="records")}
     if fig_dir is not None:
-        Path(fig_dir).mkdir(parents=True, exist_ok=True)
-        path = Path(fig_dir) / "convergence.png"
-        fig, axs = plt.subplots(1, 3, figsize=(14, 4))
-        axs[0].loglog(a["time_constant_ms"], a["trail_max_mm"], "o-", label="A: tau = 2 dt")
-        axs[0].loglog(b["time_constant_ms"], b["trail_max_mm"], "s--", label="B: dt = 0.25 ms")
-        axs[0].set_ylabel("trail deviation, max [mm]")
-        axs[1].loglog(a["time_constant_ms"], a["loss_rel_err_mean"], "o-", label="A: tau = 2 dt")
-        axs[1].loglog(b["time_constant_ms"], b["loss_rel_err_mean"], "s--", label="B: dt = 0.25 ms")
-        axs[1].set_ylabel("impact energy loss, mean |rel. error| of Eq. 27")
-        axs[2].loglog(a["time_constant_ms"], a["twist_rel_err_mean"], "o-", label="A: tau = 2 dt")
-        axs[2].loglog(
-            b["time_constant_ms"], b["twist_rel_err_mean"], "s--", label="B: dt = 0.25 ms"
-        )
-        for zeta, row in zip(c["damping_ratio"], c.itertuples(), strict=True):
-            axs[1].plot(
-                row.time_constant_ms,
-                row.loss_rel_err_mean,
-                "^",
-                ms=8,
-                label=f"C: damping ratio {zeta:g}",
-            )
-            axs[2].plot(
-                row.time_constant_ms,
-                row.twist_rel_err_mean,
-                "^",
-                ms=8,
-                label=f"C: damping ratio {zeta:g}",
-            )
-        axs[2].set_ylabel("post-impact twist, mean rel. error")
-        for ax in axs:
-            ax.set_xlabel("contact time constant tau [ms]")
-            ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=7)
-        fig.suptitle("reduced model vs MuJoCo as the contact stiffens", fontsize=10)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save(convergence_figure(tab), Path(fig_dir) / "convergence.png")
         sec.figures.append(("Discrepancy vs contact time constant and time step", path))
     sec.wall_s = time.perf_counter() - t0
     return sec

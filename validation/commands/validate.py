@@ -20,7 +20,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from validation.cases import load_validation_case, validation_case_paths
-    from validation.harness import run_case
+    from validation.kinds import run_case
 
     if args.all == bool(args.case):
         raise ValueError(

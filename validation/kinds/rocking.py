@@ -1,0 +1,180 @@
+"""Kind ``rocking`` (case 5): a welded biped rocking from foot to foot on its two ellipsoidal
+feet; MuJoCo against the reduced hybrid simulation (rolling by Theorem 1, impact by Eq. 27, foot
+switch) started from the same state, impact by impact."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from mujoco_models import state as mjs
+from reduced_model.hybrid import simulate_hybrid
+
+from .. import impacts as imp
+from ..figures.biped import rocking_figure
+from ..figures.style import save
+from ..report.section import Section
+from . import param, register
+from ._common import (
+    case_checks,
+    case_profile,
+    fig_path,
+    parametric_biped_of,
+    reduced_from_pose,
+    tilted_start,
+)
+
+if TYPE_CHECKING:
+    from ..cases import ValidationCase
+
+STANCE = "right"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RockingParams:
+    posture: dict[str, float] = param({}, doc="joint angles, rad (others 0)")
+    tilt_rad: float = param(0.04, doc="rad, initial tilt about x")
+    roll_rate: float = param(0.0, doc="rad/s, initial roll rate (world x)")
+    duration: float = param(6.0, positive=True, doc="s")
+    total_mass: float = param(40.0, positive=True, doc="kg")
+    leg_mass_fraction: float = param(0.3, positive=True, doc="mass of one leg / total")
+    foot_semi_axes: tuple[float, float, float] | None = param(
+        None, positive=True, doc="m (None: the parametric biped's)"
+    )
+
+
+METRICS = {
+    "impacts": "count",
+    "energy_after_rel_err_max": "1",
+    "loss_rel_err_eq27_max": "1",
+    "impact_time_err_max_ms": "ms",
+    "reduced_impacts": "count",
+}
+
+
+def _mujoco_impacts(weld, rec) -> pd.DataFrame:
+    """Every impact after the first 5 ms, measured (one row each), with the total energy just
+    after its post window."""
+    hits = [h for h in imp.find_impacts(rec) if rec.t[h[1]] > 0.005]
+    mj = pd.DataFrame(
+        [imp.measure_impact(rec, f, i, j, index=k).row for k, (f, i, j) in enumerate(hits)]
+    )
+    dd = weld.make_data()
+    e_after = []
+    for _, _, j in hits:
+        rec.restore(dd, j)
+        e_after.append(mjs.kinetic_energy(weld, dd) + mjs.potential_energy(weld, dd))
+    mj["energy_after_measured_J"] = e_after
+    return mj
+
+
+def _energy_table(mj: pd.DataFrame, red: pd.DataFrame):
+    """Impact by impact, MuJoCo against the reduced model; and the initial energies
+    ``(E0_mj, E0_red)`` the dissipated energy is counted from."""
+    n = min(len(red), len(mj))
+    # The reduced energy lives on a rigid floor; MuJoCo's potential is penetration-corrected.
+    E0_mj = mj["potential_before_J"].iloc[0] + mj["kinetic_before_J"].iloc[0] if len(mj) else np.nan
+    E0_red = red["kinetic_before_J"].iloc[0] + red["potential_J"].iloc[0] if len(red) else np.nan
+    table = pd.DataFrame(
+        {
+            "impact": np.arange(n),
+            "foot": mj["foot"].to_numpy()[:n],
+            "t_measured_s": mj["t_pre_s"].to_numpy()[:n],
+            "t_reduced_s": red["t_s"].to_numpy()[:n],
+            "energy_lost_measured_J": mj["energy_lost_measured_J"].to_numpy()[:n],
+            "energy_lost_eq27_J": mj["energy_lost_eq27_J"].to_numpy()[:n],
+            "energy_lost_reduced_J": red["energy_lost_J"].to_numpy()[:n],
+            "energy_after_measured_J": mj["energy_after_measured_J"].to_numpy()[:n],
+            "energy_after_reduced_J": red["energy_after_J"].to_numpy()[:n],
+        }
+    )
+    table["rel_err_eq27"] = mj["rel_err_eq27"].to_numpy()[:n]
+    # The two floors differ (rigid vs soft), so compare the energy dissipated since the start.
+    dissipated_mj = E0_mj - table["energy_after_measured_J"]
+    table["dissipated_rel_err"] = (
+        (E0_red - table["energy_after_reduced_J"]) - dissipated_mj
+    ) / dissipated_mj
+    return table, E0_mj, E0_red
+
+
+def _metrics(table: pd.DataFrame, n_mj: int, n_red: int) -> dict:
+    n = len(table)
+    return {
+        "impacts": float(n_mj),
+        "reduced_impacts": float(n_red),
+        "energy_after_rel_err_max": float(table["dissipated_rel_err"].abs().max()) if n else np.nan,
+        "loss_rel_err_eq27_max": float(table["rel_err_eq27"].abs().max()) if n else np.nan,
+        "impact_time_err_max_ms": 1e3
+        * float((table["t_reduced_s"] - table["t_measured_s"]).abs().max())
+        if n
+        else np.nan,
+    }
+
+
+@register("rocking", params=RockingParams, metrics=METRICS)
+def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
+    from mujoco_models.biped import build_biped
+
+    p: RockingParams = case.params
+    prof = case_profile(case)
+    weld = build_biped(parametric_biped_of(p), q=p.posture, joints="weld", profile=prof)
+    body = weld.reduced
+    H = tilted_start(body, p.tilt_rad, STANCE)
+    w0 = np.array([p.roll_rate, 0.0, 0.0])
+    d = weld.make_data()
+    mjs.set_state(weld, d, H, np.concatenate([H[:3, :3].T @ w0, np.zeros(3)]))
+    rec = imp.record(weld, d, p.duration)
+    mj = _mujoco_impacts(weld, rec)
+    hy = simulate_hybrid(
+        body,
+        STANCE,
+        reduced_from_pose(body, STANCE, H, w0),
+        duration=p.duration,
+        max_impacts=200,
+        sample_dt=0.002,
+        rtol=1e-11,
+        atol=1e-13,
+    )
+    red = hy.impact_table()
+    table, E0_mj, E0_red = _energy_table(mj, red)
+    metrics = _metrics(table, len(mj), len(red))
+    sec = Section(
+        case.name,
+        case.description or case.name,
+        text=(
+            "A welded biped rocking from foot to foot on its two ellipsoidal feet. "
+            "MuJoCo against the reduced hybrid simulation (rolling by Theorem 1, impact by "
+            "Eq. 27, foot switch) started from the same state. 'dissipated' is the energy "
+            "lost since the start, after each impact."
+        ),
+    )
+    sec.summary = {
+        "kind": case.kind,
+        "profile": prof.name,
+        "metrics": metrics,
+        "reduced_stop_reason": hy.stop_reason,
+    }
+    sec.tables += [
+        ("metrics", pd.DataFrame([metrics])),
+        ("energy across impacts", table),
+        ("per-impact energies (MuJoCo pre-impact state)", mj),
+    ]
+    path = fig_path(fig_dir, f"{case.name}_energy.png")
+    if path is not None:
+        fig = rocking_figure(
+            table,
+            E0_mj,
+            E0_red,
+            rec.samples(every=20),
+            hy.table,
+            f"{case.name}: energy across impacts",
+        )
+        save(fig, path)
+        sec.figures.append(
+            ("Energy dissipated across impacts and roll rate, reduced vs MuJoCo", path)
+        )
+    sec.checks = case_checks(case, metrics)
+    return sec
