@@ -9,6 +9,11 @@ biped with a ``torque`` motor on every joint and adds a ``servo_{joint}`` positi
 ``kp`` and ``kv`` are written at run time by :func:`set_servo_gains` (MuJoCo evaluates the servo
 inside every integrator stage, which keeps stiff gains stable on light legs under RK4).
 
+The walker is described once, by :class:`WalkerDesign`: the parametric biped's
+:class:`reduced_model.biped.BipedParams` (the same record the reduced model's description is made
+from) with a compact "hip mass" torso, plus the two parameters only the MuJoCo side has (rotor
+inertia and contact profile). :func:`build_walker` takes it (or a ready description).
+
 Readouts follow the paper's conventions (:mod:`reduced_model.conventions`): wrenches are
 ``(torque, force)``; a wrench "about a point in world axes" is the moment about that point.
 """
@@ -20,15 +25,60 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from reduced_model.biped import BipedDescription
+from reduced_model.biped import BipedDescription, BipedParams
 from reduced_model.spatial import hat
 
 from .biped import build_biped
 from .joints import JointDrive
-from .profiles import ContactProfile
+from .profiles import ContactProfile, get_profile
 from .sim_model import SimModel, compile_spec
 
-__all__ = ["build_walker", "WalkerActuators", "set_servo_gains", "joint_wrench_on_parent"]
+__all__ = [
+    "WalkerDesign",
+    "build_walker",
+    "WalkerActuators",
+    "set_servo_gains",
+    "joint_wrench_on_parent",
+]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class WalkerDesign(BipedParams):
+    """The walking biped: every physical parameter in one place. The fields are those of
+    :class:`~reduced_model.biped.BipedParams` (documented there) with two different defaults, and
+    two MuJoCo-side parameters.
+
+    The torso is a compact block (``torso_size`` 0.2 x 0.25 x 0.2 m) whose centre of mass sits on
+    the hip axis (``torso_com_height = 0``: a "hip mass", as in passive-dynamic walkers). A walking
+    torso has to turn relative to the stance leg by the angle the leg sweeps in a step; with its
+    centre of mass on the hip axis that turning moves no mass, so the locked-inertia model of
+    Section IV-C is violated only through the torso's own small rotational inertia (0.2 kg m^2,
+    ~1 % of the body's inertia about the contact) and the walking study isolates the swing leg
+    (hypothesis 5).
+
+    ``foot_semi_axes`` (a, b, c) give the sole's radii of curvature at its lowest point, a^2/c in
+    pitch (heel-to-toe rolling) and b^2/c in roll (lateral rocking). ``armature`` (kg m^2) is the
+    rotor inertia on every joint; ``profile`` the MuJoCo contact profile (``no_spin``: a sole has
+    torsional friction, the reduced model then rolls without rotation about the floor normal, as
+    in Section V). ``name`` defaults to ``walker_<legs %>pct_legs``.
+    """
+
+    torso_size: tuple[float, float, float] = (0.2, 0.25, 0.2)
+    torso_com_height: float = 0.0
+    name: str | None = None
+    armature: float = 0.01
+    profile: str = "no_spin"
+
+    @property
+    def model_name(self) -> str:
+        if self.name is not None:
+            return self.name
+        return f"walker_{100 * self.leg_mass_fraction:g}pct_legs"
+
+    @property
+    def spin(self) -> str:
+        """The reduced model's spin mode matching the MuJoCo contact profile."""
+        return get_profile(self.profile).reduced_spin
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,20 +100,29 @@ class WalkerActuators:
 
 
 def build_walker(
-    description: BipedDescription,
+    design: WalkerDesign | BipedParams | BipedDescription,
     *,
-    profile: str | ContactProfile = "no_spin",
-    armature: float = 0.01,
+    profile: str | ContactProfile | None = None,
+    armature: float | None = None,
     torque_limit: float | None = None,
     name: str | None = None,
 ) -> tuple[SimModel, WalkerActuators]:
-    """The biped of ``description`` with a motor (``torque_{joint}``) and a position servo
+    """The biped of ``design`` with a motor (``torque_{joint}``) and a position servo
     (``servo_{joint}``, gains 0 until :func:`set_servo_gains`) on every joint.
+
+    ``design`` is a :class:`WalkerDesign` (its ``profile`` and ``armature`` are the defaults of
+    the keywords), any :class:`~reduced_model.biped.BipedParams`, or a ready description (then
+    ``profile`` defaults to ``no_spin`` and ``armature`` to 0.01 kg m^2).
 
     ``armature`` (kg m^2) is the rotor inertia added to every joint: it changes the joint block of
     Eq. (6) only, never the locked inertia (see ``docs/mujoco_models.md``), and keeps the light legs
     of the 1 % leg-mass biped integrable. ``torque_limit`` (N m) clips the motors.
     """
+    if profile is None:
+        profile = design.profile if isinstance(design, WalkerDesign) else "no_spin"
+    if armature is None:
+        armature = design.armature if isinstance(design, WalkerDesign) else 0.01
+    description = design.description() if isinstance(design, BipedParams) else design
     if not armature >= 0:
         raise ValueError(f"armature must be non-negative (kg m^2), got {armature}")
     sim = build_biped(

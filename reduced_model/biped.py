@@ -44,6 +44,7 @@ __all__ = [
     "JointSpec",
     "SegmentSpec",
     "BipedDescription",
+    "BipedParams",
     "parametric_biped",
     "uniform_cylinder_inertia",
     "uniform_box_inertia",
@@ -395,24 +396,11 @@ def uniform_ellipsoid_inertia(mass: float, semi_axes) -> np.ndarray:
     return mass / 5.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
 
 
-def parametric_biped(
-    *,
-    total_mass: float = 40.0,
-    leg_mass_fraction: float = 0.3,
-    leg_segment_shares: tuple[float, float, float] = (0.6, 0.3, 0.1),
-    thigh_length: float = 0.375,
-    shank_length: float = 0.375,
-    hip_width: float = 0.2,
-    foot_semi_axes=(0.12, 0.05, 0.03),
-    ankle_height: float = 0.05,
-    foot_forward: float = 0.04,
-    thigh_radius: float = 0.06,
-    shank_radius: float = 0.045,
-    torso_size=(0.2, 0.3, 0.5),
-    torso_com_height: float = 0.25,
-    name: str = "biped",
-) -> BipedDescription:
-    """A human-like default biped built from uniform solids.
+@dataclass(frozen=True, kw_only=True)
+class BipedParams:
+    """Every physical parameter of the parametric biped, in one frozen record: the reduced model's
+    description (:meth:`description`, :func:`parametric_biped`) and the MuJoCo builders
+    (``mujoco_models.walker.build_walker``) are both made from it. Lengths in m, masses in kg.
 
     ``leg_mass_fraction`` of ``total_mass`` is in the two legs, split between thigh, shank and foot
     by ``leg_segment_shares``; the rest is the pelvis/torso, a uniform box of ``torso_size``
@@ -424,7 +412,71 @@ def parametric_biped(
 
     The sole's radii of curvature at its lowest point are ``a^2/c`` in pitch and ``b^2/c`` in roll
     (0.48 m and 0.083 m by default): curved enough in roll for the lateral rocking of issue 6.
+    The values are checked when the description is made (:meth:`description` raises
+    ``ValueError``).
     """
+
+    total_mass: float = 40.0
+    leg_mass_fraction: float = 0.3
+    leg_segment_shares: tuple[float, float, float] = (0.6, 0.3, 0.1)
+    thigh_length: float = 0.375
+    shank_length: float = 0.375
+    hip_width: float = 0.2
+    foot_semi_axes: tuple[float, float, float] = (0.12, 0.05, 0.03)
+    ankle_height: float = 0.05
+    foot_forward: float = 0.04
+    thigh_radius: float = 0.06
+    shank_radius: float = 0.045
+    torso_size: tuple[float, float, float] = (0.2, 0.3, 0.5)
+    torso_com_height: float = 0.25
+    name: str = "biped"
+
+    @property
+    def model_name(self) -> str:
+        """The name given to the description (and to the MuJoCo model built from it)."""
+        return self.name
+
+    def replace(self, **changes) -> BipedParams:
+        """A copy with ``changes``; an unknown parameter name raises ``ValueError`` listing the
+        valid ones."""
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = sorted(set(changes) - set(names))
+        if unknown:
+            raise ValueError(f"unknown biped parameter(s) {unknown}; valid: {names}")
+        return dataclasses.replace(self, **changes)
+
+    def with_leg_mass_fraction(self, fraction: float) -> BipedParams:
+        if not 0.0 < fraction < 1.0:
+            raise ValueError(f"leg mass fraction must lie strictly between 0 and 1, got {fraction}")
+        return dataclasses.replace(self, leg_mass_fraction=float(fraction))
+
+    def description(self) -> BipedDescription:
+        """The :class:`BipedDescription` of these parameters (class docstring)."""
+        return _describe(self)
+
+
+def parametric_biped(params: BipedParams | None = None, /, **changes) -> BipedDescription:
+    """A human-like default biped built from uniform solids: the description of ``params``
+    (default :class:`BipedParams`, which documents every parameter) with ``changes`` applied, e.g.
+    ``parametric_biped(leg_mass_fraction=0.1)``. An unknown parameter name raises ``TypeError``
+    (as a keyword function would)."""
+    p = params if params is not None else BipedParams()
+    if changes:
+        names = {f.name for f in dataclasses.fields(p)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise TypeError(f"parametric_biped() got unexpected keyword argument(s) {unknown}")
+        p = dataclasses.replace(p, **changes)
+    return p.description()
+
+
+def _describe(p: BipedParams) -> BipedDescription:
+    total_mass, leg_mass_fraction = p.total_mass, p.leg_mass_fraction
+    leg_segment_shares, foot_semi_axes = p.leg_segment_shares, p.foot_semi_axes
+    thigh_length, shank_length, hip_width = p.thigh_length, p.shank_length, p.hip_width
+    ankle_height, foot_forward = p.ankle_height, p.foot_forward
+    thigh_radius, shank_radius = p.thigh_radius, p.shank_radius
+    torso_size, torso_com_height, name = p.torso_size, p.torso_com_height, p.model_name
     if not 0.0 < leg_mass_fraction < 1.0:
         raise ValueError(
             f"leg_mass_fraction must lie strictly between 0 and 1, got {leg_mass_fraction}"

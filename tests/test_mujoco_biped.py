@@ -8,13 +8,13 @@ import pytest
 
 from mujoco_models import state
 from mujoco_models.biped import build_biped
-from mujoco_models.calibration import ROCK_POSTURE, lateral_rock, pose_error
 from mujoco_models.joints import JointDrive
 from mujoco_models.profiles import get_profile
 from mujoco_models.single_body import build_single_body
 from reduced_model.biped import BipedDescription, parametric_biped
 from reduced_model.inertia import decompose_inertia, transform_inertia
 from reduced_model.spatial import homogeneous, inverse_pose
+from validation.calibration import ROCK_POSTURE, lateral_rock, pose_error
 
 #: Eq. (2) against MuJoCo's mass matrix: round-off on ~40 kg, ~5 kg m^2 entries.
 INERTIA_TOL = 1e-9

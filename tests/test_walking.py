@@ -15,21 +15,21 @@ import numpy as np
 import pytest
 
 from mujoco_models.biped import build_biped
-from mujoco_models.walker import joint_wrench_on_parent
+from mujoco_models.gait_controller import GaitParams, leg_ik
+from mujoco_models.walk import walk
+from mujoco_models.walker import WalkerDesign, joint_wrench_on_parent
 from reduced_model.biped import parametric_biped
 from reduced_model.rolling import simulate_rolling
 from validation.cli import main
 from validation.walking import (
     StepTask,
     Variant,
-    _impact_and_task,
-    _Reader,
     comparison_table,
     geometry_table,
     integrate_steps,
     predict_variants,
 )
-from validation.walking_controller import GaitParams, WalkerDesign, leg_ik, walk
+from validation.walking.predict import _impact_and_task, _Reader
 
 WARMUP, STEPS = 10, 20
 
@@ -91,7 +91,7 @@ def test_energy_balance_closes(run):
 
 
 def test_heading_and_drift(run):
-    from validation.walking_report import gait_summary
+    from validation.walking.study import gait_summary
 
     s = gait_summary(run, warmup=WARMUP)
     assert abs(s["heading_error_deg"]) < 2.0
@@ -328,3 +328,34 @@ def test_cli_walk_writes_the_step_tables(tmp_path, capsys):
 def test_cli_walk_rejects_bad_arguments(capsys):
     assert main(["walk", "--leg-share", "1.5"]) == 2
     assert "leg-share" in capsys.readouterr().err
+
+
+# ---- one description of the walker ------------------------------------------------------------
+
+
+def test_walker_design_is_the_biped_parameters():
+    """The walker is described once: its reduced-model description is parametric_biped's with the
+    walker's torso, built from the same record the MuJoCo builder takes."""
+    from mujoco_models.walker import build_walker
+    from reduced_model.biped import BipedParams
+
+    d = WalkerDesign(leg_mass_fraction=0.1)
+    assert isinstance(d, BipedParams)
+    a = d.description()
+    b = parametric_biped(
+        leg_mass_fraction=0.1,
+        torso_size=(0.2, 0.25, 0.2),
+        torso_com_height=0.0,
+        name="walker_10pct_legs",
+    )
+    assert a.name == b.name == "walker_10pct_legs"
+    np.testing.assert_array_equal(a.locked_inertia({}, "pelvis"), b.locked_inertia({}, "pelvis"))
+    np.testing.assert_array_equal(
+        parametric_biped(d).locked_inertia({}, "pelvis"), a.locked_inertia({}, "pelvis")
+    )
+    sim, _ = build_walker(d)
+    assert sim.total_mass == pytest.approx(d.total_mass)
+    with pytest.raises(ValueError, match="leg mass fraction"):
+        d.with_leg_mass_fraction(1.5)
+    with pytest.raises(TypeError):
+        parametric_biped(no_such_parameter=1.0)

@@ -10,7 +10,7 @@ def register(sub) -> None:
     p = sub.add_parser(
         "walk",
         help="walk the MuJoCo biped and compare every step with the reduced model",
-        description="Walk the parametric MuJoCo biped (controller: validation/walking_controller.py)"
+        description="Walk the parametric MuJoCo biped (controller: mujoco_models/gait_controller.py)"
         " for a warm-up plus N steps, predict every step after the warm-up with the reduced model "
         "(one-step-ahead and free-running, swing leg compensated and not) and write the per-step "
         "table. --study runs the whole report section (fidelity study over the legs' mass share, "
@@ -57,9 +57,12 @@ def register(sub) -> None:
 def run(args) -> int:
     import numpy as np
 
+    from mujoco_models.gait_controller import GaitParams
+    from mujoco_models.walk import walk, walk_video
+    from mujoco_models.walker import WalkerDesign
     from validation.walking import Variant, comparison_table, geometry_table, predict_variants
-    from validation.walking_controller import GaitParams, WalkerDesign, walk
-    from validation.walking_report import gait_summary, walking_section, write_video
+    from validation.walking.section import walking_section
+    from validation.walking.study import gait_summary
 
     if args.steps < 1 or args.warmup < 1:
         raise ValueError(f"--steps and --warmup must be >= 1, got {args.steps} and {args.warmup}")
@@ -77,7 +80,7 @@ def run(args) -> int:
         return 0 if sec.passed else 1
     n = args.warmup + args.steps
     if args.video:
-        path, run_ = write_video(design, params, Path(args.video), steps=n)
+        path, run_ = walk_video(design, params, Path(args.video), steps=n)
         print(f"video: {path}")
     else:
         run_ = walk(design, params, steps=n)

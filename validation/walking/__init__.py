@@ -1,0 +1,40 @@
+"""The walking study (Section IV on a walking biped, issue 6): the reduced model of each MuJoCo
+step against the measured one.
+
+* :mod:`~validation.walking.predict`: the reduced model's steps (Eq. 27 impact, Theorem 1 rolling,
+  push-off and swing-leg wrenches) from a MuJoCo run, in every variant.
+* :mod:`~validation.walking.integrate`: the batched RK4 integration of many steps at once.
+* :mod:`~validation.walking.compare`: per-step errors and the gait geometry (Eq. 29-31) as tables.
+* :mod:`~validation.walking.study`: the study over the legs' mass share and its tables.
+* :mod:`~validation.walking.section`: the report section.
+
+The MuJoCo side (walker, gait controller, the run) is in :mod:`mujoco_models.walker`,
+:mod:`mujoco_models.gait_controller` and :mod:`mujoco_models.walk`; the figures in
+:mod:`validation.figures.walking`.
+"""
+
+from .compare import StepPrediction, comparison_table, geometry_table
+from .integrate import StepTask, TaskResult, integrate_steps
+from .predict import (
+    COMPENSATION,
+    PUSH_OFF_MODELS,
+    Variant,
+    predict_steps,
+    predict_variants,
+    step_bodies,
+)
+
+__all__ = [
+    "PUSH_OFF_MODELS",
+    "COMPENSATION",
+    "step_bodies",
+    "StepPrediction",
+    "predict_steps",
+    "predict_variants",
+    "Variant",
+    "StepTask",
+    "TaskResult",
+    "integrate_steps",
+    "comparison_table",
+    "geometry_table",
+]
