@@ -135,3 +135,16 @@ def test_cli():
     args = build_parser().parse_args(["bench", "--quick", "--threads", "2", "--json"])
     assert args.quick and args.threads == 2 and args.json
     assert main(["bench", "--threads", "0"]) == 2
+
+
+def test_bench_and_report_keep_no_pyplot_state():
+    """The benchmark, the design study and the report writer draw on ``Figure`` only."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, validation.bench, validation.section5, validation.report.build, "
+        "validation.figures.bench, validation.figures.section5; "
+        "sys.exit('matplotlib.pyplot' in sys.modules)"
+    )
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

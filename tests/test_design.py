@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from reduced_model import design
-from validation.section5 import fig_trails
+from validation.figures.section5 import fig_trails
+from validation.section5 import trail_tables
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +65,7 @@ def test_fig4_picture_shows_the_trails(study, tmp_path):
     setup, ev, sw, x0 = study
     opt = design.newton_solve(setup, x0, evaluator=ev)
     path = tmp_path / "fig4.png"
-    fig_trails(setup, ev, sw, opt, path)
+    fig_trails(trail_tables(setup, ev, sw, opt), path)
     img = matplotlib.image.imread(path)[..., :3]
     # Axes, labels and legend alone cover ~3 % of the canvas; 546 trails cover far more.
     dark = (img.sum(axis=2) < 2.0).mean()

@@ -10,9 +10,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from mujoco_models.calibration import measure_profile, standard_case
 from mujoco_models.profiles import PROFILES, ContactProfile, get_profile, profile_names
 from mujoco_models.single_body import build_single_body
+from validation.calibration import measure_profile, standard_case
 
 
 @pytest.fixture(scope="module")

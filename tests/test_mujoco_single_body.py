@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from mujoco_models import state
-from mujoco_models.calibration import standard_case
 from mujoco_models.single_body import build_single_body
 from reduced_model.body import RigidBody
 from reduced_model.foot import EllipsoidFoot
 from reduced_model.spatial import homogeneous, matrix_to_quat, quat_to_matrix, so3_exp
+from validation.calibration import standard_case
 
 #: Machine precision on sums of a few ~1-40 kg m^2 terms.
 INERTIA_TOL = 1e-9

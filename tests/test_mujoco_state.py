@@ -7,12 +7,12 @@ import pytest
 
 from mujoco_models import state
 from mujoco_models.biped import build_biped
-from mujoco_models.calibration import standard_case
 from mujoco_models.humanoid import build_humanoid
 from mujoco_models.single_body import build_single_body
 from reduced_model.biped import parametric_biped
 from reduced_model.rolling import initial_state, rolling_terms
 from reduced_model.spatial import hat, homogeneous, inverse_pose, quat_from_axis_angle, so3_exp
+from validation.calibration import standard_case
 
 #: A set state must read back to round-off (sums of a few products of O(1) numbers).
 READBACK_TOL = 1e-12

@@ -1,30 +1,153 @@
-"""The Section V design study as a runnable job: sweep, optimisers, reference check, reproduction
-study, Fig. 4-style figures and a machine-readable summary."""
+"""The Section V design study as a runnable job: sweep, optimisers, reference check and
+reproduction study, returned as a JSON-able summary and the tables its figures are drawn from
+(:mod:`validation.figures.section5` draws them; :func:`write_tables` writes the rest)."""
 
 from __future__ import annotations
 
 import json
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from reduced_model import design
 
-from reduced_model import design  # noqa: E402
+__all__ = [
+    "DesignStudy",
+    "TrailFigureData",
+    "run_design_study",
+    "trail_tables",
+    "optimiser_paths",
+    "write_tables",
+]
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrailFigureData:
+    """What a Fig. 4-style picture shows: every trail of a sweep and the optimum's trail."""
+
+    setup: design.Section5Setup
+    trails: pd.DataFrame  # trail, step, x_m, y_m, valid: dense trails of every sweep point
+    optimum: pd.DataFrame  # step, x_m, y_m: the optimum's trail
+    width_m: float
+    speed_rad_s: float
+    d_m: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class DesignStudy:
+    """The study's results: ``summary`` (JSON-able) and the tables of its figures."""
+
+    setup: design.Section5Setup
+    summary: dict
+    sweep: pd.DataFrame  # one row per grid point (design.sweep's table)
+    paths: pd.DataFrame  # method, iteration, width_m, speed_rad_s: the optimisers' iterates
+    trails: TrailFigureData | None = None
+    reproduction_trails: TrailFigureData | None = None
+
+
+def trail_tables(
+    setup: design.Section5Setup,
+    ev: design.Evaluator,
+    sw: design.SweepResult,
+    opt: design.OptimResult,
+    *,
+    sweep_steps: int = 50,
+    optimum_steps: int = 100,
+) -> TrailFigureData:
+    """Dense contact trails of every sweep point (``sweep_steps`` fast-path steps) and of the
+    optimum ``opt.x`` (``optimum_steps``), as long tables with the floor coordinates in metres."""
+    W, S = sw.table["width_m"].to_numpy(), sw.table["speed_rad_s"].to_numpy()
+    dense = ev.rollouts(W, S, n_steps=sweep_steps, setup=setup)
+    n_samples, n = dense.trail.shape[:2]
+    trails = pd.DataFrame(
+        {
+            "trail": np.tile(np.arange(n), n_samples),
+            "step": np.repeat(np.arange(n_samples), n),
+            "x_m": dense.trail[:, :, 0].ravel(),
+            "y_m": dense.trail[:, :, 1].ravel(),
+            "valid": np.tile(np.asarray(dense.valid, dtype=bool), n_samples),
+        }
+    )
+    tr = design._trail(setup, ev, opt.x, n_steps=optimum_steps)
+    optimum = pd.DataFrame({"step": np.arange(len(tr)), "x_m": tr[:, 0], "y_m": tr[:, 1]})
+    return TrailFigureData(
+        setup=setup,
+        trails=trails,
+        optimum=optimum,
+        width_m=float(opt.x[0]),
+        speed_rad_s=float(opt.x[1]),
+        d_m=float(opt.d),
+    )
+
+
+def optimiser_paths(*results: design.OptimResult) -> pd.DataFrame:
+    """The iterates of each optimiser, one row per iterate."""
+    rows = [
+        {"method": r.method, "iteration": i, "width_m": float(p[0]), "speed_rad_s": float(p[1])}
+        for r in results
+        for i, p in enumerate(r.path)
+    ]
+    return pd.DataFrame(rows, columns=["method", "iteration", "width_m", "speed_rad_s"])
+
+
+def _setup_summary(setup: design.Section5Setup) -> dict:
+    return {
+        "body_source": setup.body_source,
+        "mass_kg": setup.body.mass,
+        "com_m": setup.body.com.tolist(),
+        "J_com_kg_m2": setup.body.J_com.tolist(),
+        "gamma_deg": list(setup.gamma_deg),
+        "beta_deg": setup.beta_deg,
+        "foot_length_m": setup.foot_length,
+        "foot_height_m": setup.foot_height,
+        "t_step_s": setup.t_step,
+        "target_m": list(setup.target),
+        "width_range_m": list(setup.width_range),
+        "speed_range_rad_s": list(setup.speed_range),
+        "grid": list(setup.grid),
+        "integrator": f"{setup.method}, {setup.n_steps} fixed steps",
+    }
+
+
+def _reproduction(setup, summary: dict, say) -> pd.DataFrame:
+    say("reproduction study: searching gamma and beta for the paper's optimum")
+    repro = design.reproduce_paper_optimum(
+        setup, evaluator=design.Evaluator(setup), pitch_values_deg=np.arange(-30.0, -4.9, 5.0)
+    )
+    summary["reproduction"] = json.loads(repro.to_json(orient="records"))
+    solved = repro[repro["solved"] & repro.get("lands_on_paper_optimum", False)]
+    if len(solved):
+        # the solution closest to this setup's own gamma and beta
+        dist = np.hypot(
+            solved["roll_deg"] - setup.gamma_deg[0], solved["pitch_deg"] - setup.gamma_deg[1]
+        ) + np.abs(solved["beta_deg"] - setup.beta_deg)
+        pick = solved.loc[dist.idxmin()]
+        summary["reproduction_pick"] = {
+            k: (v.item() if hasattr(v, "item") else v) for k, v in pick.to_dict().items()
+        }
+    return repro
+
+
+def _reproduction_trails(setup, pick: dict) -> TrailFigureData:
+    s2 = replace(setup, gamma_deg=(pick["roll_deg"], pick["pitch_deg"]), beta_deg=pick["beta_deg"])
+    ev2 = design.Evaluator(s2)
+    sw2, nt2 = design.solve_optimum(s2, ev2)
+    return trail_tables(s2, ev2, sw2, nt2)
 
 
 def run_design_study(
     setup: design.Section5Setup | None = None,
     *,
     reproduce: bool = True,
-    out_dir: str | Path | None = None,
+    trails: bool = True,
     progress=None,
-) -> dict:
-    """Run the whole study; write figures and tables to ``out_dir`` if given; return a summary."""
+) -> DesignStudy:
+    """Run the whole study and return its summary and tables (``trails``: also the dense trails
+    of the Fig. 4-style pictures, for this setup and, with ``reproduce``, for the reproduction's
+    gamma and beta)."""
     say = progress or (lambda msg: None)
     setup = setup or design.default_setup()
     ev = design.Evaluator(setup)
@@ -46,22 +169,7 @@ def run_design_study(
     interior = bool(np.all(newton.x > lo) and np.all(newton.x < hi))
     trail_opt = design._trail(setup, ev, newton.x, n_steps=100)
     summary = {
-        "setup": {
-            "body_source": setup.body_source,
-            "mass_kg": setup.body.mass,
-            "com_m": setup.body.com.tolist(),
-            "J_com_kg_m2": setup.body.J_com.tolist(),
-            "gamma_deg": list(setup.gamma_deg),
-            "beta_deg": setup.beta_deg,
-            "foot_length_m": setup.foot_length,
-            "foot_height_m": setup.foot_height,
-            "t_step_s": setup.t_step,
-            "target_m": list(setup.target),
-            "width_range_m": list(setup.width_range),
-            "speed_range_rad_s": list(setup.speed_range),
-            "grid": list(setup.grid),
-            "integrator": f"{setup.method}, {setup.n_steps} fixed steps",
-        },
+        "setup": _setup_summary(setup),
         "sweep": {
             "n_rollouts": len(sw.table),
             "valid_fraction": float(sw.table["valid"].mean()),
@@ -90,108 +198,26 @@ def run_design_study(
             "speed_rad_s": design.PAPER_OPTIMUM[1],
         },
     }
-    repro = None
     if reproduce:
-        say("reproduction study: searching gamma and beta for the paper's optimum")
-        repro = design.reproduce_paper_optimum(
-            setup, evaluator=design.Evaluator(setup), pitch_values_deg=np.arange(-30.0, -4.9, 5.0)
-        )
-        summary["reproduction"] = json.loads(repro.to_json(orient="records"))
-        solved = repro[repro["solved"] & repro.get("lands_on_paper_optimum", False)]
-        if len(solved):
-            # the solution closest to this setup's own gamma and beta
-            dist = np.hypot(
-                solved["roll_deg"] - setup.gamma_deg[0], solved["pitch_deg"] - setup.gamma_deg[1]
-            ) + np.abs(solved["beta_deg"] - setup.beta_deg)
-            pick = solved.loc[dist.idxmin()]
-            summary["reproduction_pick"] = {
-                k: (v.item() if hasattr(v, "item") else v) for k, v in pick.to_dict().items()
-            }
+        _reproduction(setup, summary, say)
     summary["wall_s"] = time.perf_counter() - t_all
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        sw.table.to_csv(out / "section5_sweep.csv", index=False)
-        fig_trails(setup, ev, sw, newton, out / "section5_fig4_trails.png")
-        fig_map(setup, sw, newton, sd, out / "section5_objective.png")
-        if repro is not None and "reproduction_pick" in summary:
-            p = summary["reproduction_pick"]
-            s2 = replace(setup, gamma_deg=(p["roll_deg"], p["pitch_deg"]), beta_deg=p["beta_deg"])
-            ev2 = design.Evaluator(s2)
-            sw2, nt2 = design.solve_optimum(s2, ev2)
-            fig_trails(
-                s2,
-                ev2,
-                sw2,
-                nt2,
-                out / "section5_reproduction_trails.png",
-                title="gamma, beta found so that the optimum is the paper's",
-            )
-        (out / "section5_summary.json").write_text(json.dumps(summary, indent=2, default=float))
-    return summary
+    return DesignStudy(
+        setup=setup,
+        summary=summary,
+        sweep=sw.table,
+        paths=optimiser_paths(sd, newton),
+        trails=trail_tables(setup, ev, sw, newton) if trails else None,
+        reproduction_trails=(
+            _reproduction_trails(setup, summary["reproduction_pick"])
+            if trails and "reproduction_pick" in summary
+            else None
+        ),
+    )
 
 
-def fig_trails(setup, ev, sw, opt, path, title=None):
-    """Fig. 4: contact trails for the whole sweep (dark) and the optimum (light)."""
-    nw, ns = setup.grid
-    W, S = sw.table["width_m"].to_numpy(), sw.table["speed_rad_s"].to_numpy()
-    dense = ev.rollouts(W, S, n_steps=50, setup=setup)
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for j in range(dense.trail.shape[1]):
-        ok = dense.valid[j]  # neither left the usable surface nor lifted off
-        ax.plot(
-            dense.trail[:, j, 0],
-            dense.trail[:, j, 1],
-            color="0.15" if ok else "tab:red",
-            lw=0.35,
-            alpha=0.6 if ok else 0.4,
-        )
-    tr = design._trail(setup, ev, opt.x, n_steps=100)
-    ax.plot(
-        tr[:, 0],
-        tr[:, 1],
-        color="#7fd3ff",
-        lw=3,
-        label=f"optimum 2r_y = {opt.x[0]:.4f} m, |w| = {opt.x[1]:.4f} rad/s, d = {opt.d:.1e} m",
-    )
-    ax.plot(*setup.target, "*", color="tab:green", ms=14, label="r_0,des")
-    ax.plot(0, 0, "ko", ms=4)
-    ax.set_xlabel("x on the floor [m] (forward)")
-    ax.set_ylabel("y on the floor [m] (+ = towards the other foot)")
-    ax.set_aspect("equal")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
-    ax.set_title(
-        title
-        or f"Section V sweep: 2r_y in {list(setup.width_range)} m, |w_init| in "
-        f"{list(setup.speed_range)} rad/s ({nw} x {ns} trails)",
-        fontsize=9,
-    )
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
-def fig_map(setup, sw, newton, sd, path):
-    nw, ns = setup.grid
-    d = sw.table["d_m"].to_numpy().reshape(nw, ns)
-    valid = sw.table["valid"].to_numpy().reshape(nw, ns)
-    W = sw.table["width_m"].to_numpy().reshape(nw, ns)
-    S = sw.table["speed_rad_s"].to_numpy().reshape(nw, ns)
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    cs = ax.contourf(W, S, np.log10(np.where(valid, d, np.nan)), levels=20, cmap="viridis")
-    fig.colorbar(cs, ax=ax, label="log10 d [m]")
-    ax.plot(
-        *sd.path.T, ".-", color="w", ms=3, lw=0.8, label=f"steepest descent ({sd.n_iterations} it.)"
-    )
-    ax.plot(
-        *newton.path.T, "o-", color="tab:red", ms=4, label=f"Newton ({newton.n_iterations} it.)"
-    )
-    ax.plot(*design.PAPER_OPTIMUM, "x", color="tab:orange", ms=10, mew=2, label="paper's optimum")
-    ax.set_xlabel("foot width 2r_y [m]")
-    ax.set_ylabel("|w_init| [rad/s]")
-    ax.legend(fontsize=7, loc="upper right")
-    ax.set_title("distance d of the final contact point to r_0,des", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+def write_tables(study: DesignStudy, out_dir: str | Path) -> None:
+    """The sweep table (``section5_sweep.csv``) and the summary (``section5_summary.json``)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    study.sweep.to_csv(out / "section5_sweep.csv", index=False)
+    (out / "section5_summary.json").write_text(json.dumps(study.summary, indent=2, default=float))

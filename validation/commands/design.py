@@ -33,7 +33,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from reduced_model.design import default_setup
-    from validation.section5 import run_design_study
+    from validation.figures.section5 import write_figures
+    from validation.section5 import run_design_study, write_tables
 
     kw = {}
     if args.robot:
@@ -48,9 +49,10 @@ def run(args) -> int:
         kw["grid"] = tuple(args.grid)
     setup = default_setup(**kw)
     progress = None if args.json else (lambda m: print(f"  .. {m}", file=sys.stderr))
-    s = run_design_study(
-        setup, reproduce=not args.no_reproduce, out_dir=args.out, progress=progress
-    )
+    study = run_design_study(setup, reproduce=not args.no_reproduce, progress=progress)
+    write_figures(study, args.out)
+    write_tables(study, args.out)
+    s = study.summary
     if args.json:
         print(json.dumps(s, indent=2, default=float))
         return 0

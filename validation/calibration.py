@@ -23,6 +23,9 @@ Lateral rock (locking)
     :func:`measure_locking` compares, on this run, the exactly welded biped with the single rigid
     body of the same locked inertia, with MuJoCo's own variation (the single body described in its
     CoM frame), and with the soft locks (equality constraints, position servos).
+
+It lives in ``validation/`` (not ``mujoco_models/``) because it needs both models (it runs the
+reduced model's rolls as the reference) and loads validation's bundled case files.
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from mujoco_models import state
+from mujoco_models.profiles import ContactProfile, get_profile, profile_names
+from mujoco_models.single_body import build_single_body
 from reduced_model.case import RollingCase, load_rolling_case
 from reduced_model.spatial import (
     geodesic_angle,
@@ -43,10 +49,6 @@ from reduced_model.spatial import (
     quat_to_matrix,
     so3_exp,
 )
-
-from . import state
-from .profiles import ContactProfile, get_profile, profile_names
-from .single_body import build_single_body
 
 __all__ = [
     "STANDARD_CASE",
@@ -300,10 +302,9 @@ def pose_error(ta: pd.DataFrame, tb: pd.DataFrame, H_off=None) -> tuple[float, f
 
 def measure_locking(description=None, posture=None, profile="near_rigid") -> dict:
     """Locked multibody biped vs single rigid body on the lateral rock, and the soft locks."""
+    from mujoco_models.biped import build_biped
     from reduced_model.biped import parametric_biped
     from reduced_model.inertia import decompose_inertia
-
-    from .biped import build_biped
 
     desc = description or parametric_biped()
     q = ROCK_POSTURE if posture is None else posture
