@@ -1,9 +1,13 @@
 """MuJoCo models built from the same descriptions as the reduced model, and their state read back in
-the paper's conventions.
+the paper's conventions. Imports :mod:`reduced_model`, never :mod:`validation`
+(``tests/test_layering.py``).
 
-Modules: :mod:`.profiles` (named contact settings), :mod:`.single_body` (the Section V body),
-:mod:`.biped` (the parametric biped), :mod:`.humanoid` (example-robot-data robots),
-:mod:`.joints` (locking and driving joints), :mod:`.state` (readout and setting state),
-:mod:`.calibration` (the measured error of each profile and lock), :mod:`.catalog` (named models
-for ``testbed model``), :mod:`.render` (offscreen pictures). See ``docs/mujoco_models.md``.
+Modules: :mod:`.profiles` (named contact settings), :mod:`.sim_model` (the compiled model and its
+names), :mod:`.single_body` (the Section V body), :mod:`.biped` (the parametric biped),
+:mod:`.humanoid` (example-robot-data robots), :mod:`.joints` (locking and driving joints),
+:mod:`.state` (readout and setting state), :mod:`.catalog` (named models for ``testbed model``),
+:mod:`.render` (the camera renderer: pictures, strips, videos). The walker: :mod:`.walker` (its
+builder), :mod:`.gait_controller` (the controller that drives it) and :mod:`.walk` (a walking run
+and its step records). See ``docs/mujoco_models.md`` and ``docs/walking.md``. The measured error of
+each profile (which needs the reduced model too) is :mod:`validation.calibration`.
 """

@@ -1,5 +1,9 @@
 """MuJoCo state read back, and set, in the paper's conventions.
 
+One cohesive module (~500 lines): every reader and setter of MuJoCo state in the paper's
+conventions, plus :func:`simulate`, the sampling loop built on those readers, so that the one
+place where MuJoCo's conventions are translated is one file.
+
 Conventions (see :mod:`reduced_model.conventions`): poses ``H_f0`` (frame f in the world), twists
 ``T_f0_f = (omega, v)`` of a frame relative to the world expressed in that frame, angular first;
 6x6 inertias in (angular, linear) order. The free joint's ``(qpos, qvel)`` convert through
