@@ -17,6 +17,7 @@ COMMANDS = [
     "model",
     "walk",
     "bench",
+    "study",
 ]
 
 

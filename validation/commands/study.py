@@ -1,0 +1,81 @@
+"""``testbed study STUDY``: run a parameter study on dask.distributed, draw its fidelity maps, or
+benchmark the execution (``--bench``)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "study",
+        help="run a study file: a case over a grid / sample of parameters, on dask.distributed",
+    )
+    p.add_argument("study", nargs="?", help="a study file or bundled study name")
+    p.add_argument("--size", help="a named size of the study file ([sizes.NAME], e.g. report)")
+    p.add_argument("--out", metavar="PATH", help="results table (default results/STUDY.parquet)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler's address")
+    p.add_argument("--workers", type=int, help="LocalCluster workers (default: one per core)")
+    p.add_argument("--resume", action="store_true", help="skip the points already ok in --out")
+    p.add_argument("--overwrite", action="store_true", help="start again if --out exists")
+    p.add_argument("--check", action="store_true", help="validate the study and list its points")
+    p.add_argument("--plot", action="store_true", help="draw the fidelity maps of the table")
+    p.add_argument("--figures", metavar="DIR", help="where --plot writes (default: beside --out)")
+    p.add_argument("--bench", action="store_true", help="40-point study on 1 and 2 workers")
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    p.set_defaults(func=run)
+
+
+def _out(args, study) -> Path:
+    return Path(args.out) if args.out else Path("results") / f"{study.label}.parquet"
+
+
+def run(args) -> int:
+    from validation.studies.spec import bundled_studies, load_study
+
+    say = lambda m: print(m, file=sys.stderr)  # noqa: E731
+    if args.bench:
+        from validation.studies.run import bench
+
+        study = load_study(args.study or "impact_fidelity", args.size or "bench")
+        say(f"benchmark: {study.label}, {len(study.points)} points")
+        res = bench(study, progress=say)
+        if "speedup" in res:
+            say(f"speedup 2 workers vs 1: {res['speedup']:.2f}x (target >= 1.7x)")
+        if args.json:
+            print(json.dumps(res, indent=2))
+        return 0
+    if not args.study:
+        raise ValueError("give a STUDY; bundled studies: " + ", ".join(bundled_studies()))
+    study = load_study(args.study, args.size)
+    out = _out(args, study)
+    if args.check:
+        print(f"{study.label}: {len(study.points)} points of case {study.case} "
+              f"({study.point}); parameters {study.params}")  # fmt: skip
+        for p in study.points:
+            print(f"  {p.id} point {p.index} repeat {p.repeat} {p.params} {p.perturbed}")
+        return 0
+    if not args.plot:
+        from validation.studies.run import run_study
+
+        r = run_study(study, out, scheduler=args.scheduler, n_workers=args.workers,
+                      resume=args.resume, overwrite=args.overwrite)  # fmt: skip
+        say(f"{out}: {r.submitted} point(s) run ({r.failed} failed), {r.skipped} already done, "
+            f"{r.wall_s:.1f} s on {r.n_workers} worker(s)")  # fmt: skip
+        if args.json:
+            print(r.table.to_json(orient="records"))
+        return 1 if r.failed else 0
+    from validation.figures.studies import plot_study
+    from validation.studies.maps import summarize
+    from validation.studies.run import read_table
+
+    table = read_table(out)
+    if table.empty:
+        raise FileNotFoundError(f"no results table {out}: run the study first (without --plot)")
+    figs = plot_study(summarize(table, study.params, study.bounds), study,
+                      args.figures or out.with_suffix(""))  # fmt: skip
+    for caption, path in figs:
+        print(f"{path}  {caption}")
+    return 0

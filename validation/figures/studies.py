@@ -1,0 +1,159 @@
+"""Fidelity maps of a study, drawn from its summary table (:func:`validation.studies.maps.summarize`).
+
+One varied parameter: a line per metric with its confidence band over the repeats. Two: a heatmap
+per metric. More: small multiples, a heatmap of the first two parameters per combination of the
+others. A random-sampled parameter is drawn as scattered points instead of a grid. Everywhere, the
+region where a metric leaves its stated bound (or a point failed) is marked: shaded spans on lines,
+hatched cells on heatmaps, red-edged markers on scatters; a failed point is an ``x``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .style import new_figure, save
+
+__all__ = ["plot_study", "metric_figure"]
+
+BREAK = "tab:red"
+
+
+def _fmt(v) -> str:
+    return f"{v:.3g}" if isinstance(v, (float, np.floating)) else str(v)
+
+
+def _bound_text(s: pd.DataFrame) -> str:
+    k, b = s["bound_kind"].iloc[0], s["bound"].iloc[0]
+    return f" (bound {k} {b:g})" if isinstance(k, str) else ""
+
+
+def _line(ax, s: pd.DataFrame, p: str, log: bool) -> None:
+    s = s.sort_values(p)
+    x = s[p].to_numpy()
+    num = pd.api.types.is_numeric_dtype(s[p])
+    xs = x if num else np.arange(len(x))
+    ax.plot(xs, s["mean"], "o-", ms=3, lw=1.2)
+    ax.fill_between(xs, s["lo"], s["hi"], alpha=0.25, lw=0, label="95 % band over repeats")
+    label = "leaves the bound or failed"
+    for xi, br, nf in zip(xs, s["breaks"], s["n_failed"], strict=True):
+        if br:
+            w = (xs.max() - xs.min() or 1.0) / (2 * max(len(xs) - 1, 1))
+            lo, hi = (xi / 1.25, xi * 1.25) if log and num else (xi - w, xi + w)
+            ax.axvspan(lo, hi, color=BREAK, alpha=0.12, lw=0, label=label)
+            label = None
+        if nf:
+            ax.plot([xi], [np.nanmin(s["lo"])], "x", color=BREAK)
+    k, b = s["bound_kind"].iloc[0], s["bound"].iloc[0]
+    if isinstance(k, str):
+        ax.axhline(b, color=BREAK, ls="--", lw=1, label=f"bound {k} {b:g}")
+    if log and num:
+        ax.set_xscale("log")
+    if not num:
+        ax.set_xticks(xs, [str(v) for v in x])
+    ax.set_xlabel(p)
+    ax.grid(alpha=0.3)
+
+
+def _heat(fig, ax, s: pd.DataFrame, px: str, py: str) -> None:
+    xs, ys = sorted(s[px].unique()), sorted(s[py].unique())
+    Z = np.full((len(ys), len(xs)), np.nan)
+    B = np.zeros_like(Z, dtype=bool)
+    F = np.zeros_like(Z, dtype=bool)
+    for _, r in s.iterrows():
+        i, j = ys.index(r[py]), xs.index(r[px])
+        Z[i, j], B[i, j], F[i, j] = r["mean"], r["breaks"], r["n_failed"] > 0
+    im = ax.pcolormesh(np.arange(len(xs) + 1), np.arange(len(ys) + 1), Z, cmap="viridis")
+    fig.colorbar(im, ax=ax, shrink=0.85)
+    if Z.size <= 64:  # the value in each cell, while it stays legible
+        hi = np.nanmax(Z) if np.isfinite(Z).any() else 0.0
+        for i, j in zip(*np.nonzero(np.isfinite(Z)), strict=True):
+            ax.text(j + 0.5, i + 0.5, f"{Z[i, j]:.2g}", ha="center", va="center", fontsize=6,
+                    color="black" if Z[i, j] > 0.6 * hi else "white")  # fmt: skip
+    for i, j in zip(*np.nonzero(B), strict=True):
+        ax.add_patch(_rect((j, i), hatch="///" if not F[i, j] else "xx", edge=BREAK))
+    ax.set_xticks(np.arange(len(xs)) + 0.5, [_fmt(v) for v in xs], rotation=45, fontsize=7)
+    ax.set_yticks(np.arange(len(ys)) + 0.5, [_fmt(v) for v in ys], fontsize=7)
+    ax.set_xlabel(px)
+    ax.set_ylabel(py)
+
+
+def _rect(xy, *, hatch, edge):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(xy, 1, 1, fill=False, hatch=hatch, edgecolor=edge, lw=1.2)
+
+
+def _scatter(fig, ax, s: pd.DataFrame, px: str, py: str | None, log: set) -> None:
+    if py is None:
+        ax.scatter(s[px], s["mean"], c=np.where(s["breaks"], BREAK, "tab:blue"), s=14)
+        ax.errorbar(s[px], s["mean"], yerr=[s["mean"] - s["lo"], s["hi"] - s["mean"]],
+                    fmt="none", lw=0.6, alpha=0.5)  # fmt: skip
+    else:
+        sc = ax.scatter(s[px], s[py], c=s["mean"], s=22, cmap="viridis",
+                        edgecolors=np.where(s["breaks"], BREAK, "none"), linewidths=1.2)  # fmt: skip
+        fig.colorbar(sc, ax=ax, shrink=0.85)
+        ax.set_ylabel(py)
+        if py in log:
+            ax.set_yscale("log")
+    if px in log:
+        ax.set_xscale("log")
+    ax.set_xlabel(px)
+    ax.grid(alpha=0.3)
+
+
+def metric_figure(summary: pd.DataFrame, params, metric: str, *, log=(), random=(), title=""):
+    """One metric's fidelity map (a Figure)."""
+    params, log, random = list(params), set(log), set(random)
+    s = summary[summary["metric"] == metric]
+    scat = bool(random & set(params))
+    if len(params) <= 2 or scat:
+        fig, ax = new_figure(figsize=(5.6 if len(params) == 1 else 6.0, 4.2))
+        if scat:
+            _scatter(fig, ax, s, params[0], params[1] if len(params) > 1 else None, log)
+        elif len(params) == 1:
+            _line(ax, s, params[0], params[0] in log)
+            ax.set_ylabel(metric)
+            ax.legend(fontsize=7)
+        else:
+            _heat(fig, ax, s, params[0], params[1])
+        ax.set_title(f"{title}{metric}{_bound_text(s)}", fontsize=9)
+        return fig
+    rest = params[2:]
+    combos = list(itertools.product(*[sorted(s[p].unique()) for p in rest]))[:12]
+    ncol = min(3, len(combos))
+    nrow = -(-len(combos) // ncol)
+    fig, axs = new_figure(nrow, ncol, figsize=(4.6 * ncol, 3.8 * nrow), squeeze=False)
+    for ax, combo in zip(axs.flat, combos, strict=False):
+        sel = s
+        for p, v in zip(rest, combo, strict=True):
+            sel = sel[sel[p] == v]
+        _heat(fig, ax, sel, params[0], params[1])
+        ax.set_title(
+            ", ".join(f"{p} = {_fmt(v)}" for p, v in zip(rest, combo, strict=True)), fontsize=8
+        )
+    for ax in list(axs.flat)[len(combos) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"{title}{metric}{_bound_text(s)}", fontsize=10)
+    return fig
+
+
+def plot_study(summary: pd.DataFrame, study, out_dir: str | Path, metrics=None) -> list[tuple]:
+    """Every metric's fidelity map of ``study`` written to ``out_dir``: ``[(caption, path)]``."""
+    out_dir = Path(out_dir)
+    log = {a.path for a in study.axes if a.log}
+    random = {a.path for a in study.axes if a.random}
+    figs = []
+    for m in metrics or list(dict.fromkeys(summary["metric"])):
+        if m not in set(summary["metric"]):
+            continue
+        fig = metric_figure(summary, study.params, m, log=log, random=random,
+                            title=f"{study.name}: ")  # fmt: skip
+        path = save(fig, out_dir / f"{study.label}_{m}.png")
+        n_br = int(summary[(summary["metric"] == m)]["breaks"].sum())
+        figs.append((f"{study.name}: {m} over {', '.join(study.params)} "
+                     f"({n_br} combination(s) break the bound or fail, marked in red)", path))  # fmt: skip
+    return figs

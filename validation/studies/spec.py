@@ -1,0 +1,595 @@
+"""Study files: a validation case, the parameters to vary by dotted path, and seeded repeats.
+
+A study file (TOML; the bundled ones are ``validation/studies/*.toml``)::
+
+    name = "impact_fidelity"
+    description = "..."
+    case = "drops_section5"            # a bundled case name, or a path relative to this file
+    point = "drops_fidelity"           # point function (validation.studies.points); default
+                                       # "case_metrics": the case runner's own metrics
+
+    [set]                              # fixed overrides of every point
+    "validation.count" = 12
+
+    [vary]                             # one axis per dotted path; grids combine as a product
+    "mujoco.time_constant" = {geomspace = [0.001, 0.02], num = 6}
+    "mujoco.damping_ratio" = {linspace = [0.25, 2.0], num = 6}
+    "mujoco.integrator" = {values = ["RK4", "implicitfast"]}
+    "body.mass" = {uniform = [5.0, 9.0]}     # random axis: drawn [sample].count times
+
+    [sample]                           # the random axes, drawn jointly (needed if there are any)
+    count = 20
+    seed = 1
+
+    [repeat]                           # seeded random perturbations of every point
+    count = 3
+    seed = 0
+    "validation.seed" = {uniform = [0, 1000000]}   # added to the value; integers stay integers
+    "initial.omega" = {sd = 0.01}                  # normal, per element of an array
+
+    [bounds]                           # where the model breaks: metric = max, or {min/max = x}
+    loss_rel_err_eq27_max = {max = 0.03}
+
+    [sizes.report]                     # a named size: replaces set/vary/sample/repeat entries
+    set = {"validation.count" = 4}
+    vary = {"mujoco.time_constant" = {geomspace = [0.001, 0.02], num = 3}}
+
+A dotted path names a field of the case file: table names joined by ``.``, an array element as
+``[i]`` (``feet.right.semi_axes[1]``); tables missing from the file (``[mujoco]``) are created.
+Quoted keys keep the path in one TOML key; bare dotted keys (``mujoco.damping_ratio = ...``) are
+read the same way. Axes: ``values``, ``linspace``/``geomspace`` with ``num``, ``arange`` =
+``[start, stop, step]``; random: ``uniform``, ``loguniform``, ``normal = [mean, sd]``,
+``integers = [low, high]`` (inclusive).
+
+Every point (and every repeat) is the case's raw TOML with its overrides applied and read by the
+case's own schema (:func:`validation.cases.parse_validation_case`) when the study is loaded, so an
+unknown path or a value the schema rejects is an error naming the study field before anything runs.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from reduced_model.case import CaseError, load_toml
+
+__all__ = [
+    "STUDIES_DIR",
+    "Axis",
+    "Point",
+    "Study",
+    "StudyError",
+    "bundled_studies",
+    "get_path",
+    "load_study",
+    "parse_study",
+    "set_path",
+]
+
+STUDIES_DIR = Path(__file__).parent
+
+GRID_KINDS = ("values", "linspace", "geomspace", "arange")
+RANDOM_KINDS = ("uniform", "loguniform", "normal", "integers")
+PERTURB_KINDS = ("sd", "uniform")
+TOP_KEYS = {
+    "name", "description", "case", "point", "set", "vary", "sample", "repeat", "bounds", "sizes",
+}  # fmt: skip
+SIZE_KEYS = ("set", "vary", "sample", "repeat", "bounds")
+
+_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)$")
+
+
+class StudyError(CaseError):
+    """A study file is malformed; the message names the file and the field."""
+
+
+# ----------------------------------------------------------------------------------------------
+# dotted paths into a case's raw TOML
+# ----------------------------------------------------------------------------------------------
+
+
+def _parse_path(path: str) -> list[str | int]:
+    out: list[str | int] = []
+    for seg in path.split("."):
+        m = _SEGMENT.match(seg)
+        if not m:
+            raise ValueError(f"'{path}' is not a dotted path (like mujoco.damping_ratio or a.b[1])")
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return out
+
+
+def get_path(data: dict, path: str):
+    """The value at ``path``; ``KeyError`` naming the path if it is not in ``data``."""
+    node = data
+    for k in _parse_path(path):
+        if isinstance(k, int):
+            if not isinstance(node, list) or k >= len(node):
+                raise KeyError(f"'{path}': no element [{k}]")
+        elif not isinstance(node, dict) or k not in node:
+            raise KeyError(f"'{path}': no field '{k}' in the case")
+        node = node[k]
+    return node
+
+
+def set_path(data: dict, path: str, value) -> None:
+    """Set ``path`` in ``data`` (in place). Missing tables are created; the case schema decides
+    afterwards whether the field exists. Array elements must exist."""
+    keys = _parse_path(path)
+    node = data
+    for i, k in enumerate(keys):
+        last = i == len(keys) - 1
+        if isinstance(k, int):
+            if not isinstance(node, list) or k >= len(node):
+                got = f"{len(node)} elements" if isinstance(node, list) else type(node).__name__
+                raise ValueError(f"'{path}': element [{k}] does not exist (the field has {got})")
+        elif not isinstance(node, dict):
+            raise ValueError(f"'{path}': '{keys[i - 1]}' is not a table")
+        if last:
+            node[k] = value
+        else:
+            if isinstance(k, str) and k not in node:
+                node[k] = [] if isinstance(keys[i + 1], int) else {}
+            node = node[k]
+
+
+def _flatten(table: dict, is_leaf, prefix: str = "") -> dict:
+    """Nested tables from bare dotted TOML keys back to ``{"a.b": leaf}``."""
+    out = {}
+    for k, v in table.items():
+        p = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict) and not is_leaf(v):
+            out.update(_flatten(v, is_leaf, p))
+        else:
+            out[p] = v
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# axes and perturbations
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One varied parameter: a grid of ``values`` or a random distribution ``(kind, args)``."""
+
+    path: str
+    kind: str
+    values: tuple = ()
+    args: tuple = ()
+
+    @property
+    def random(self) -> bool:
+        return self.kind in RANDOM_KINDS
+
+    @property
+    def log(self) -> bool:
+        return self.kind in ("geomspace", "loguniform")
+
+    def draw(self, rng: np.random.Generator):
+        a = self.args
+        if self.kind == "uniform":
+            return float(rng.uniform(a[0], a[1]))
+        if self.kind == "loguniform":
+            return float(np.exp(rng.uniform(np.log(a[0]), np.log(a[1]))))
+        if self.kind == "normal":
+            return float(rng.normal(a[0], a[1]))
+        return int(rng.integers(a[0], a[1], endpoint=True))
+
+
+def _pair(spec, key, where, *, positive=False, integer=False):
+    v = spec[key]
+    if (
+        not isinstance(v, list)
+        or len(v) != 2
+        or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+    ):
+        raise StudyError(f"{where}: '{key}' must be two numbers [a, b], got {v!r}")
+    if integer and not all(isinstance(x, int) for x in v):
+        raise StudyError(f"{where}: '{key}' must be two integers, got {v!r}")
+    if positive and min(v) <= 0:
+        raise StudyError(f"{where}: '{key}' needs positive ends, got {v!r}")
+    return tuple(v)
+
+
+def _num(spec, where):
+    n = spec.get("num")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise StudyError(f"{where}: 'num' must be an integer >= 1, got {n!r}")
+    return n
+
+
+def _axis(path: str, spec, where: str) -> Axis:
+    if not isinstance(spec, dict):
+        raise StudyError(
+            f"{where}: must be an axis like {{values = [...]}}, {{linspace = [a, b], num = n}} or "
+            f"{{uniform = [a, b]}}; got {spec!r}"
+        )
+    kinds = [k for k in (*GRID_KINDS, *RANDOM_KINDS) if k in spec]
+    if len(kinds) != 1:
+        raise StudyError(
+            f"{where}: give exactly one of {list(GRID_KINDS + RANDOM_KINDS)}, got {sorted(spec)}"
+        )
+    kind = kinds[0]
+    allowed = {kind, "num"} if kind in ("linspace", "geomspace") else {kind}
+    extra = sorted(set(spec) - allowed)
+    if extra:
+        raise StudyError(f"{where}: unknown key(s) {extra} for a '{kind}' axis")
+    if kind == "values":
+        vals = spec["values"]
+        if not isinstance(vals, list) or not vals:
+            raise StudyError(f"{where}: 'values' must be a non-empty list, got {vals!r}")
+        types = {"number" if isinstance(v, (int, float)) and not isinstance(v, bool)
+                 else type(v).__name__ for v in vals}  # fmt: skip
+        if len(types) != 1:
+            raise StudyError(f"{where}: 'values' mixes types {sorted(types)}: {vals!r}")
+        if types == {"number"} and any(isinstance(v, float) for v in vals):
+            vals = [float(v) for v in vals]
+        return Axis(path, kind, tuple(vals))
+    if kind in ("linspace", "geomspace"):
+        a, b = _pair(spec, kind, where, positive=kind == "geomspace")
+        fn = np.linspace if kind == "linspace" else np.geomspace
+        return Axis(path, kind, tuple(float(x) for x in fn(a, b, _num(spec, where))))
+    if kind == "arange":
+        v = spec["arange"]
+        if (
+            not isinstance(v, list)
+            or len(v) != 3
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        ):
+            raise StudyError(f"{where}: 'arange' must be [start, stop, step], got {v!r}")
+        if v[2] == 0 or (v[1] - v[0]) / v[2] <= 0:
+            raise StudyError(f"{where}: 'arange' = {v!r} is empty")
+        vals = np.arange(*v)
+        as_int = all(isinstance(x, int) for x in v)
+        return Axis(path, kind, tuple(int(x) if as_int else float(x) for x in vals))
+    args = _pair(spec, kind, where, positive=kind == "loguniform", integer=kind == "integers")
+    if kind in ("uniform", "loguniform", "integers") and args[0] > args[1]:
+        raise StudyError(f"{where}: '{kind}' = {list(args)} needs low <= high")
+    if kind == "normal" and args[1] < 0:
+        raise StudyError(f"{where}: 'normal' = [mean, sd] needs sd >= 0, got {list(args)}")
+    return Axis(path, kind, args=args)
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """A seeded random offset added to a field of the case: normal ``sd`` or ``uniform``."""
+
+    path: str
+    kind: str
+    args: tuple
+
+    def apply(self, value, rng: np.random.Generator):
+        def one(x):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise ValueError(f"'{self.path}' is {x!r}, not a number to perturb")
+            d = rng.normal(0.0, self.args[0]) if self.kind == "sd" else rng.uniform(*self.args)
+            return int(round(x + d)) if isinstance(x, int) else float(x + d)
+
+        if isinstance(value, list):
+            return [one(x) for x in value]
+        return one(value)
+
+
+def _perturbation(path: str, spec, where: str) -> Perturbation:
+    if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in PERTURB_KINDS:
+        raise StudyError(
+            f"{where}: must be {{sd = x}} (normal) or {{uniform = [a, b]}} (offset), got {spec!r}"
+        )
+    if "sd" in spec:
+        sd = spec["sd"]
+        if isinstance(sd, bool) or not isinstance(sd, (int, float)) or sd < 0:
+            raise StudyError(f"{where}: 'sd' must be a number >= 0, got {sd!r}")
+        return Perturbation(path, "sd", (float(sd),))
+    a = _pair(spec, "uniform", where)
+    if a[0] > a[1]:
+        raise StudyError(f"{where}: 'uniform' = {list(a)} needs low <= high")
+    return Perturbation(path, "uniform", a)
+
+
+# ----------------------------------------------------------------------------------------------
+# the study
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run: the varied values, the repeat index and the validated case data."""
+
+    id: str
+    index: int
+    repeat: int
+    params: dict  # dotted path -> value (the [vary] axes)
+    perturbed: dict  # dotted path -> perturbed value (the [repeat] fields)
+    data: dict = field(repr=False)  # the case's raw TOML with every override applied
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    description: str
+    source: str
+    size: str | None
+    case: str  # resolved case path
+    point: str  # point function name
+    set: dict
+    axes: tuple[Axis, ...]
+    sample: tuple[int, int]  # (count, seed) of the random axes
+    repeat: tuple[int, int]  # (count, seed)
+    perturbations: tuple[Perturbation, ...]
+    bounds: dict  # metric -> (kind "<=" | ">=", bound)
+    points: tuple[Point, ...] = field(repr=False)
+
+    @property
+    def params(self) -> list[str]:
+        return [a.path for a in self.axes]
+
+    @property
+    def label(self) -> str:
+        return self.name if self.size is None else f"{self.name}-{self.size}"
+
+
+def bundled_studies() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(STUDIES_DIR.glob("*.toml"))}
+
+
+def _resolve(name_or_path: str | Path) -> Path:
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    studies = bundled_studies()
+    if str(name_or_path) in studies:
+        return studies[str(name_or_path)]
+    raise FileNotFoundError(
+        f"no study file {str(name_or_path)!r}; give a path or one of the bundled studies: "
+        f"{', '.join(studies) or '(none)'}"
+    )
+
+
+def load_study(name_or_path: str | Path, size: str | None = None) -> Study:
+    """Read and validate a study file (a path or a bundled name), at a named ``size`` if given."""
+    p = _resolve(name_or_path)
+    return parse_study(load_toml(p), str(p), base_dir=p.parent, size=size)
+
+
+def _table(data: dict, key: str, src: str) -> dict:
+    v = data.get(key, {})
+    if not isinstance(v, dict):
+        raise StudyError(f"{src}: [{key}] must be a table, got {v!r}")
+    return v
+
+
+def _count_seed(tab: dict, key: str, src: str, *, default_count: int) -> tuple[int, int]:
+    out = []
+    for k, d in (("count", default_count), ("seed", 0)):
+        v = tab.get(k, d)
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if k == "count" else 0):
+            raise StudyError(f"{src}: field '{key}.{k}' must be an integer >= "
+                             f"{1 if k == 'count' else 0}, got {v!r}")  # fmt: skip
+        out.append(v)
+    return out[0], out[1]
+
+
+def _bounds(tab: dict, src: str) -> dict:
+    out = {}
+    for metric, v in tab.items():
+        where = f"{src}: field 'bounds.{metric}'"
+        if isinstance(v, dict):
+            if len(v) != 1 or next(iter(v)) not in ("min", "max"):
+                raise StudyError(f"{where} must be a number (max) or {{min = x}} / {{max = x}}")
+            (k, x), = v.items()  # fmt: skip
+            kind = ">=" if k == "min" else "<="
+        else:
+            x, kind = v, "<="
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            raise StudyError(f"{where} bound must be a number, got {x!r}")
+        out[metric] = (kind, float(x))
+    return out
+
+
+def _apply_size(data: dict, size: str | None, src: str) -> dict:
+    sizes = _table(data, "sizes", src)
+    if size is None:
+        return data
+    if size not in sizes:
+        raise StudyError(
+            f"{src}: no size {size!r} in [sizes]; sizes: {', '.join(sizes) or '(none)'}"
+        )
+    over = sizes[size]
+    if not isinstance(over, dict) or set(over) - set(SIZE_KEYS):
+        raise StudyError(f"{src}: [sizes.{size}] may only set {list(SIZE_KEYS)}")
+    out = copy.deepcopy(data)
+    for k, v in over.items():
+        if not isinstance(v, dict):
+            raise StudyError(f"{src}: field 'sizes.{size}.{k}' must be a table")
+        out.setdefault(k, {})
+        if k in ("set", "vary", "repeat"):  # bare dotted keys are nested tables: flat paths
+            leaf = _never_leaf if k == "set" else _is_leaf_spec
+            out[k] = {**_flatten(out[k], leaf), **_flatten(v, leaf)}
+        else:
+            out[k] = {**out[k], **v}
+    return out
+
+
+def _never_leaf(v: dict) -> bool:
+    return False
+
+
+def _is_leaf_spec(v: dict) -> bool:
+    return bool(set(v) & {*GRID_KINDS, *RANDOM_KINDS, *PERTURB_KINDS, "count", "seed"})
+
+
+def point_id(case_data: dict, point_fn: str, overrides: dict, repeat: int) -> str:
+    """A stable hash of what a point runs: the case file's content, the point function, every
+    override (fixed, varied and perturbed) and the repeat index."""
+    blob = json.dumps(
+        {"case": case_data, "point": point_fn, "overrides": overrides, "repeat": repeat},
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha1(blob.encode()).hexdigest()[:16]
+
+
+def parse_study(
+    data: dict, source: str, *, base_dir: Path | None = None, size: str | None = None
+) -> Study:
+    """Validate a study table and enumerate its points, each read by the case's own schema.
+
+    Raises:
+        StudyError (a ValueError) naming the study field: an unknown key or path, a malformed
+        axis, a point whose value the case's schema rejects, an unknown point function or metric.
+    """
+    from validation.cases import parse_validation_case, resolve_case_path
+
+    from .points import get_point_function
+
+    src = source
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        raise StudyError(f"{src}: unknown field(s) {unknown}; known: {sorted(TOP_KEYS)}")
+    data = _apply_size(data, size, src)
+    for k in ("name", "case"):
+        if not isinstance(data.get(k), str):
+            raise StudyError(f"{src}: field '{k}' must be a string, got {data.get(k)!r}")
+    case_ref = data["case"]
+    if base_dir is not None and (base_dir / case_ref).exists():
+        case_ref = str(base_dir / case_ref)
+    try:
+        case_path = resolve_case_path(case_ref)
+    except FileNotFoundError as exc:
+        raise StudyError(f"{src}: field 'case': {exc}") from None
+    case_data = load_toml(case_path)
+    try:
+        fn = get_point_function(data.get("point", "case_metrics"))
+    except ValueError as exc:
+        raise StudyError(f"{src}: field 'point': {exc}") from None
+
+    # [set] tables are flattened to paths: a table-valued field is set entry by entry
+    fixed = _flatten(_table(data, "set", src), _never_leaf)
+    for path in fixed:
+        try:
+            _parse_path(path)
+        except ValueError as exc:
+            raise StudyError(f"{src}: field 'set.{path}': {exc}") from None
+    axes = []
+    for path, spec in _flatten(_table(data, "vary", src), _is_leaf_spec).items():
+        where = f"{src}: field 'vary.{path}'"
+        try:
+            _parse_path(path)
+        except ValueError as exc:
+            raise StudyError(f"{where}: {exc}") from None
+        axes.append(_axis(path, spec, where))
+    rep_tab = _flatten(_table(data, "repeat", src), _is_leaf_spec)
+    repeat = _count_seed(rep_tab, "repeat", src, default_count=1)
+    perts = tuple(
+        _perturbation(p, s, f"{src}: field 'repeat.{p}'")
+        for p, s in rep_tab.items()
+        if p not in ("count", "seed")
+    )
+    random_axes = [a for a in axes if a.random]
+    samp_tab = _table(data, "sample", src)
+    if set(samp_tab) - {"count", "seed"}:
+        raise StudyError(f"{src}: [sample] takes only count and seed, got {sorted(samp_tab)}")
+    if random_axes and "count" not in samp_tab:
+        raise StudyError(
+            f"{src}: random axes {[a.path for a in random_axes]} need [sample] count (and seed)"
+        )
+    sample = _count_seed(samp_tab, "sample", src, default_count=1)
+    bounds = _bounds(_table(data, "bounds", src), src)
+    if fn.metrics is not None:
+        bad = sorted(set(bounds) - set(fn.metrics))
+        if bad:
+            raise StudyError(
+                f"{src}: field 'bounds.{bad[0]}': point function {fn.name!r} has no metric "
+                f"{bad[0]!r}; its metrics: {list(fn.metrics)}"
+            )
+
+    # the points: product of the grid axes x the joint random samples, x repeats
+    grid = [a for a in axes if not a.random]
+    rng = np.random.default_rng(sample[1])
+    samples = (
+        [{a.path: a.draw(rng) for a in random_axes} for _ in range(sample[0])]
+        if random_axes
+        else [{}]
+    )
+    combos = [
+        {**dict(zip([a.path for a in grid], vals, strict=True)), **s}
+        for vals in itertools.product(*[a.values for a in grid])
+        for s in samples
+    ]
+    points = []
+    for i, params in enumerate(combos):
+        base = copy.deepcopy(case_data)
+        for path, v in {**fixed, **params}.items():
+            where = f"'set.{path}'" if path in fixed and path not in params else f"'vary.{path}'"
+            try:
+                set_path(base, path, v)
+            except ValueError as exc:
+                raise StudyError(f"{src}: field {where}: {exc}") from None
+        for r in range(repeat[0]):
+            d = copy.deepcopy(base)
+            prng = np.random.default_rng([repeat[1], r])  # the same offsets at every point
+            perturbed = {}
+            for pt in perts:
+                try:
+                    perturbed[pt.path] = pt.apply(get_path(d, pt.path), prng)
+                    set_path(d, pt.path, perturbed[pt.path])
+                except (KeyError, ValueError) as exc:
+                    msg = exc.args[0] if exc.args else exc
+                    raise StudyError(
+                        f"{src}: field 'repeat.{pt.path}': {msg} (a perturbed field must be "
+                        f"given in the case file or in [set])"
+                    ) from None
+            label = f"{case_path} (study point {i} {params}, repeat {r})"
+            try:
+                case = parse_validation_case(d, label)
+            except CaseError as exc:
+                msg = str(exc).removeprefix(f"{label}: ")
+                where = _study_field(msg, {"vary": params, "set": fixed, "repeat": perturbed})
+                raise StudyError(f"{src}: {where}: {exc}") from None
+            if fn.kinds is not None and case.kind not in fn.kinds:
+                raise StudyError(
+                    f"{src}: field 'point': {fn.name!r} runs case kinds {list(fn.kinds)}, "
+                    f"the case is {case.kind!r}"
+                )
+            overrides = {"set": fixed, "vary": params, "repeat": perturbed}
+            pid = point_id(case_data, fn.name, overrides, r)
+            points.append(Point(pid, i, r, params, perturbed, d))
+    return Study(
+        name=data["name"],
+        description=str(data.get("description", "")),
+        source=src,
+        size=size,
+        case=str(case_path),
+        point=fn.name,
+        set=fixed,
+        axes=tuple(axes),
+        sample=sample,
+        repeat=repeat,
+        perturbations=perts,
+        bounds=bounds,
+        points=tuple(points),
+    )
+
+
+def _study_field(msg: str, tables: dict) -> str:
+    """The study field behind a case-schema error: the varied, fixed or perturbed path whose case
+    field the message names (``tables``: study table -> its paths), if any."""
+    named = re.findall(r"field '([^']+)'", msg)
+    for names, table in re.findall(r"unknown field\(s\) \[([^\]]*)\] in \[([^\]]*)\]", msg):
+        named += [f"{table}.{n.strip(chr(39))}" for n in names.split(", ")]
+    for table, paths in tables.items():
+        for p in paths:
+            stem = re.sub(r"\[\d+\]", "", p)
+            if any(n == stem or n.startswith(stem + ".") or stem.startswith(n + ".")
+                   for n in named):  # fmt: skip
+                return f"field '{table}.{p}'"
+    return "a point of the study"
