@@ -47,6 +47,7 @@ import numpy as np
 from reduced_model.biped import SIDES, BipedDescription
 from reduced_model.body import GRAVITY
 
+from . import gait_laws as GL
 from . import state as S
 from .sim_model import SimModel
 from .walker import WalkerActuators, set_servo_gains
@@ -74,6 +75,10 @@ class GaitParams:
 
     v_des: float = 0.5  # m/s, forward speed the push-off and the foot placement regulate
     heading_rad: float = 0.0
+    turn_rate_rad_s: float = 0.0  # the commanded heading turns at this rate from turn_start_s
+    turn_start_s: float = 0.0
+    v_des_after: float | None = None  # speed command from speed_change_s on (a speed change)
+    speed_change_s: float | None = None
     swing_time_s: float = 0.38
     reach_fraction: float = 0.7  # share of the swing time in which the ankle reaches its target
     clearance_m: float = 0.05
@@ -309,32 +314,25 @@ class GaitController:
         pel = data.xpos[self.base]
         com = data.subtree_com[self.base]
         vcom = data.subtree_linvel[self.base]
-        ch, sh = math.cos(p.heading_rad), math.sin(p.heading_rad)
-        v_fwd = ch * vcom[0] + sh * vcom[1]
-        v_lat = -sh * vcom[0] + ch * vcom[1]
-        fwd = v_fwd * p.swing_time_s / 2.0 + p.k_speed * (v_fwd - p.v_des)
-        fwd = min(max(fwd, p.step_ahead_min_m), p.step_ahead_max_m)
-        lat = sgn * p.step_half_width_m + p.k_lateral * v_lat / self.omega0
-        land = np.array([com[0] + ch * fwd - sh * lat, com[1] + sh * fwd + ch * lat, self.h_ankle])
+        heading = GL.heading_at(p, t)
+        land, v_fwd = GL.landing_point(
+            p, com, vcom, heading, GL.v_des_at(p, t), sgn, self.omega0, self.h_ankle
+        )
+        v_fwd = float(v_fwd)
         hip = pel + R @ np.array([0.0, sgn * 0.5 * self.desc.hip_width, 0.0])
         if self.lift is None:  # ankle at lift-off, pelvis frame from the hip
             self.lift = R.T @ (data.xpos[self.foot_body[sw]] - hip)
         s = phi / p.swing_time_s
-        a = _smooth(s / p.reach_fraction)
         p_land = R.T @ (land - hip)
-        xy = self.lift[:2] + (p_land[:2] - self.lift[:2]) * a
         if p.swing_frame == "pelvis":
             # leg length in the pelvis frame: the foot comes down when the body rocks onto it
-            L0 = float(np.linalg.norm(self.lift))
-            L = (
-                L0
-                + (self.L_land - L0) * a
-                - p.clearance_m * math.sin(math.pi * min(s, 1.0)) ** 2
-                + p.descend_m_s * max(phi - p.swing_time_s, 0.0)
+            _, a, goal_p = GL.swing_ankle_goal(
+                p, phi, self.lift, p_land, self.L_land, self.l1 + self.l2
             )
-            z = -math.sqrt(max(L * L - xy[0] ** 2 - xy[1] ** 2, 0.01))
-            goal_p = np.array([xy[0], xy[1], z])
+            a = float(a)
         else:
+            a = float(GL.smooth(s / p.reach_fraction))
+            xy = self.lift[:2] + (p_land[:2] - self.lift[:2]) * a
             z0 = (R @ self.lift + hip)[2]
             z = (
                 self.h_ankle
@@ -344,14 +342,14 @@ class GaitController:
             )
             gw = R @ np.array([xy[0], xy[1], 0.0]) + hip
             goal_p = R.T @ (np.array([gw[0], gw[1], z]) - hip)
-        R_foot = _rz(p.heading_rad) @ _ry(-p.toe_up_rad * a)
+        R_foot = GL.swing_foot_rotation(p, heading, a)
         angles = leg_ik(goal_p, R.T @ R_foot, self.l1, self.l2)
         for j, v in zip(
             ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"), angles, strict=True
         ):
             target[self._jidx(sw, j)] = v
         yaw_torso = math.atan2(R[1, 0], R[0, 0])
-        target[self._jidx(sw, "hip_yaw")] = p.heading_rad - yaw_torso
+        target[self._jidx(sw, "hip_yaw")] = heading - yaw_torso
         return v_fwd, s
 
     def _stance_targets(self, q, t: float, target: np.ndarray) -> None:
@@ -374,7 +372,7 @@ class GaitController:
         clearance = data.xpos[self.foot_body[sw]][2] - self.h_ankle
         near = p.push_off_clearance_m is None or clearance < p.push_off_clearance_m
         if self.push_off > 0.0 or (s >= p.push_off_phase and near):
-            amp = min(max(p.push_off_angle + p.k_push_off * (p.v_des - v_fwd), 0.0), p.push_off_max)
+            amp = float(GL.push_off_amplitude(p, v_fwd, GL.v_des_at(p, t)))
             self.push_off = min(self.push_off + p.push_off_rate * max(t - self._t_po, 0.0), amp)
             target[i_ap] += self.push_off
         self._t_po = t
@@ -386,7 +384,7 @@ class GaitController:
         sgn = 1.0 if sw == "left" else -1.0
         w_world = R @ data.qvel[3:6]
         # attitude error: vee of the skew part of R R_d^T (= sin(angle) axis, world frame)
-        Re = R @ self.R_heading.T
+        Re = R @ _rz(GL.heading_at(p, float(data.time))).T
         e = 0.5 * np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]])
         tau_t_world = -p.torso_kp * e - p.torso_kd * w_world
         # torque the swing hip exerts on its thigh (servo + motor), pelvis frame

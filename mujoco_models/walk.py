@@ -36,6 +36,7 @@ from .sim_model import SimModel
 from .walker import WalkerActuators, WalkerDesign, build_walker, joint_wrench_on_parent
 
 __all__ = [
+    "Push",
     "ImpactSample",
     "StepRecord",
     "WalkRun",
@@ -46,6 +47,22 @@ __all__ = [
 ]
 
 _other = other_side
+
+
+@dataclass(frozen=True)
+class Push:
+    """A lateral (or any) push: a constant force ``force_N`` (world axes) on the pelvis's centre of
+    mass from ``t_s`` for ``duration_s`` (MuJoCo's ``xfrc_applied``)."""
+
+    force_N: tuple[float, float, float] = (0.0, 40.0, 0.0)
+    t_s: float = 6.0
+    duration_s: float = 0.1
+
+    def __post_init__(self):
+        if len(self.force_N) != 3 or not all(math.isfinite(f) for f in self.force_N):
+            raise ValueError(f"push force must be 3 finite numbers (N), got {self.force_N}")
+        if self.duration_s <= 0:
+            raise ValueError(f"push duration must be > 0 s, got {self.duration_s}")
 
 
 @dataclass
@@ -471,6 +488,7 @@ def walk(
     post_window_s: float = 0.003,
     frame_callback: Callable[[SimModel, mujoco.MjData], None] | None = None,
     frame_every_s: float | None = None,
+    push: Push | None = None,
 ) -> WalkRun:
     """Walk ``steps`` steps (heel strikes after the start) in MuJoCo, or until a fall.
 
@@ -481,6 +499,7 @@ def walk(
     frame), its contact point on the floor and normal force, the CoM, the swing hip's wrench on
     the pelvis about the stance foot frame's origin (world axes) and the push-off torque.
     ``frame_callback(sim, data)`` is called every ``frame_every_s`` of simulated time.
+    ``push``: an external force on the pelvis during a time window (:class:`Push`).
     """
     design = design or WalkerDesign()
     params = params or GaitParams()
@@ -512,6 +531,9 @@ def walk(
         if frame_callback is not None and frame_every_s is not None and w.data.time >= next_frame:
             frame_callback(w.sim, w.data)
             next_frame += frame_every_s
+        if push is not None:
+            on = push.t_s <= w.data.time < push.t_s + push.duration_s
+            w.data.xfrc_applied[w.sim.base_id, :3] = push.force_N if on else 0.0
         w.integrate()
         stop = w.stop_check(k)
         if stop is not None:

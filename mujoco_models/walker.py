@@ -68,6 +68,8 @@ class WalkerDesign(BipedParams):
     name: str | None = None
     armature: float = 0.01
     profile: str = "no_spin"
+    #: sliding friction coefficient of every geom (floor and soles), None = the profile's
+    friction: float | None = None
 
     @property
     def model_name(self) -> str:
@@ -139,6 +141,11 @@ def build_walker(
         act.set_to_position(kp=0.0, kv=0.0)
         servos.append(act.name)
     model = compile_spec(spec, f"walker {sim.name!r}")
+    friction = design.friction if isinstance(design, WalkerDesign) else None
+    if friction is not None:
+        if not friction > 0:
+            raise ValueError(f"friction must be > 0, got {friction}")
+        model.geom_friction[:, 0] = friction
     sim = dataclasses.replace(
         sim,
         model=model,

@@ -50,16 +50,90 @@ def register(sub) -> None:
         action="store_true",
         help="run the full walking section: all leg shares, figures, strip",
     )
+    g = p.add_argument_group("gait command, disturbances and design (issue 11)")
+    g.add_argument("--heading", type=float, default=0.0, help="commanded heading, deg")
+    g.add_argument("--turn-rate", type=float, default=0.0, help="heading turn rate, deg/s")
+    g.add_argument("--turn-start", type=float, default=3.0, help="turn starts at this time, s")
+    g.add_argument("--speed", type=float, default=None, help="commanded speed, m/s (default 0.5)")
+    g.add_argument("--speed-after", type=float, default=None, help="speed command after a change")
+    g.add_argument("--speed-change-at", type=float, default=5.0, help="time of the change, s")
+    g.add_argument(
+        "--push",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("FX", "FY", "FZ"),
+        help="push on the pelvis, N (world axes)",
+    )
+    g.add_argument("--push-at", type=float, default=6.0, help="push start, s")
+    g.add_argument("--push-duration", type=float, default=0.1, help="push duration, s")
+    g.add_argument(
+        "--torso-com-height",
+        type=float,
+        default=None,
+        help="torso CoM above the hip axis, m (default 0)",
+    )
+    g.add_argument(
+        "--foot-radii",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("A", "B", "C"),
+        help="sole semi-axes, m (radii of curvature a^2/c pitch, b^2/c roll)",
+    )
+    g.add_argument("--profile", default=None, help="MuJoCo contact profile (default no_spin)")
+    g.add_argument(
+        "--friction",
+        type=float,
+        default=None,
+        help="sliding friction coefficient of the contact profile",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
+
+
+def _design_and_command(args):
+    """The walker design, the gait command and the push from the command line."""
+    import math
+
+    from mujoco_models.gait_controller import GaitParams
+    from mujoco_models.walk import Push
+    from mujoco_models.walker import WalkerDesign
+
+    changes = {}
+    if args.torso_com_height is not None:
+        changes["torso_com_height"] = args.torso_com_height
+    if args.foot_radii is not None:
+        if min(args.foot_radii) <= 0:
+            raise ValueError(f"--foot-radii must be positive, got {args.foot_radii}")
+        changes["foot_semi_axes"] = tuple(args.foot_radii)
+    if args.profile is not None:
+        changes["profile"] = args.profile
+    design = WalkerDesign(**changes).with_leg_mass_fraction(args.leg_share)
+    if args.friction is not None:
+        if args.friction <= 0:
+            raise ValueError(f"--friction must be > 0, got {args.friction}")
+        design = design.replace(friction=args.friction)
+    gait = {
+        "heading_rad": math.radians(args.heading),
+        "turn_rate_rad_s": math.radians(args.turn_rate),
+        "turn_start_s": args.turn_start,
+    }
+    if args.speed is not None:
+        gait["v_des"] = args.speed
+    if args.speed_after is not None:
+        gait["v_des_after"] = args.speed_after
+        gait["speed_change_s"] = args.speed_change_at
+    push = None
+    if args.push is not None:
+        push = Push(tuple(args.push), args.push_at, args.push_duration)
+    return design, GaitParams().replace(**gait), push
 
 
 def run(args) -> int:
     import numpy as np
 
-    from mujoco_models.gait_controller import GaitParams
     from mujoco_models.walk import walk, walk_video
-    from mujoco_models.walker import WalkerDesign
     from validation.walking import Variant, comparison_table, geometry_table, predict_variants
     from validation.walking.section import walking_section
     from validation.walking.study import gait_summary
@@ -70,8 +144,7 @@ def run(args) -> int:
         raise ValueError(f"--leg-share must lie strictly between 0 and 1, got {args.leg_share}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    design = WalkerDesign().with_leg_mass_fraction(args.leg_share)
-    params = GaitParams()
+    design, params, push = _design_and_command(args)
     if args.study:
         sec = walking_section(out, steps=args.steps, warmup=args.warmup, progress=print)
         (out / "walking_summary.json").write_text(json.dumps(sec.summary, indent=2, default=float))
@@ -83,7 +156,7 @@ def run(args) -> int:
         path, run_ = walk_video(design, params, Path(args.video), steps=n)
         print(f"video: {path}")
     else:
-        run_ = walk(design, params, steps=n)
+        run_ = walk(design, params, steps=n, push=push)
     summ = gait_summary(run_, warmup=args.warmup)
     run_.step_table().to_csv(out / "walk_mujoco_steps.csv", index=False)
     rows = {}
@@ -109,6 +182,12 @@ def run(args) -> int:
         summ["eq29_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err29_deg"])))
         summ["eq30_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err30_deg"])))
     summ["reduced_model"] = rows
+    if len(run_.completed_steps) > args.warmup + 2:
+        from validation.walking.cases import score_run
+
+        res = score_run(run_, first=args.warmup, name="this walk")
+        res.skill.to_csv(out / "walk_skill.csv", index=False)
+        summ["prediction_skill"] = res.skill.to_dict(orient="records")
     if args.json:
         print(json.dumps(summ, indent=2, default=float))
     else:

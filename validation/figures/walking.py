@@ -15,7 +15,14 @@ from validation.walking.compare import StepPrediction
 
 from .style import new_figure, save
 
-__all__ = ["fig_trails", "fig_step_errors", "fig_fidelity", "fig_headings", "render_strip"]
+__all__ = [
+    "fig_trails",
+    "fig_step_errors",
+    "fig_fidelity",
+    "fig_headings",
+    "fig_skill",
+    "render_strip",
+]
 
 #: Resolution of the walking figures (as before the figures moved here).
 DPI = 120
@@ -329,3 +336,31 @@ def render_strip(
     path.parent.mkdir(parents=True, exist_ok=True)
     strip.save(path)
     return path
+
+
+def fig_skill(skill: pd.DataFrame, path: Path) -> Path:
+    """Skill ``1 - e_model / e_baseline`` against the previous same-foot step, per metric and case
+    (:func:`validation.walking.skill.skill_table` rows), one panel per predictor."""
+    preds = list(dict.fromkeys(skill["predictor"]))
+    fig, axes = new_figure(1, len(preds), figsize=(4.2 * len(preds), 4.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    cases = list(dict.fromkeys(skill["case"]))
+    metrics = list(dict.fromkeys(skill["metric"]))
+    wdt = 0.8 / max(len(cases), 1)
+    for ax, pr in zip(axes, preds, strict=True):
+        for j, c in enumerate(cases):
+            t = skill[(skill["predictor"] == pr) & (skill["case"] == c)].set_index("metric")
+            vals = [
+                float(np.clip(t.loc[m, "skill_same_foot"], -3, 1)) if m in t.index else np.nan
+                for m in metrics
+            ]
+            ax.bar(np.arange(len(metrics)) + j * wdt, vals, wdt, label=c)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xticks(np.arange(len(metrics)) + 0.4 - wdt / 2)
+        ax.set_xticklabels(metrics, rotation=45, ha="right", fontsize=7)
+        ax.set_title(pr, fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].set_ylabel("skill vs previous same-foot step (clipped at -3)")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Above 0: the model beats persistence; below 0: persistence wins", fontsize=10)
+    return save(fig, path, dpi=DPI)

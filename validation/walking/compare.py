@@ -43,6 +43,7 @@ class StepPrediction:
     y_end: np.ndarray | None  # predicted state at the predicted strike
     push_off_work_pred_J: float = 0.0
     push_off_work_mj_J: float = 0.0
+    ke_not_locked_J: float = 0.0  # MuJoCo's pre-impact KE minus that of the locked motion
 
     def errors(self) -> dict:
         t_c = min(self.trail_pred[-1, 0], self.trail_mj[-1, 0])
@@ -78,6 +79,9 @@ class StepPrediction:
             "energy_lost_pred_J": self.energy_lost_pred_J,
             "energy_lost_mj_J": self.energy_lost_mj_J,
             "energy_lost_mj_locked_J": self.energy_lost_mj_locked_J,
+            # hypothesis 2 read as "every joint locks at the impact": Eq. 27 on the locked motion
+            # plus all the kinetic energy not in the locked motion
+            "energy_lost_all_joints_lock_J": self.energy_lost_pred_J + self.ke_not_locked_J,
             "energy_lost_err_J": dE,
             "step_time_pred_s": self.t_step_pred,
             "step_time_mj_s": self.t_step_mj,

@@ -60,7 +60,10 @@ class _Batch:
     """The tasks' bodies, landing soles and wrench tables stacked for vectorised evaluation; every
     method takes the states ``y`` of the tasks ``idx``."""
 
-    def __init__(self, tasks: list[StepTask], *, spin: str, max_lean_deg: float, g: float):
+    def __init__(
+        self, tasks: list[StepTask], *, spin: str, max_lean_deg: float, g: float, law=None
+    ):
+        self.law = law
         self.k = n_rolling_dofs(spin)
         self.g = g
         self.foot = foot = tasks[0].body.foot(tasks[0].stance)
@@ -90,13 +93,16 @@ class _Batch:
         self.wdt = tasks[0].wrench_dt
         self.cos_lean = math.cos(math.radians(max_lean_deg))
 
-    def wrench(self, tau, idx, R):
+    def wrench(self, tau, idx, R, y=None):
         """The applied wrench (body frame) at time ``tau`` after the strike, linear in the tables,
-        and the push-off torque."""
+        and the push-off torque (plus the law's push-off torque at state ``y``, if a law is
+        given)."""
         x = min(max(tau / self.wdt, 0.0), self.n_w - 1.000001)
         i = int(x)
         a = x - i
         p_t = (1 - a) * self.push[idx, i] + a * self.push[idx, i + 1]
+        if self.law is not None and y is not None:
+            p_t = p_t + self.law.push_torque(tau, y, idx)
         w = (1 - a) * self.hipw[idx, i] + a * self.hipw[idx, i + 1]
         Rt = B.transpose(R)
         W = np.empty((len(idx), 6))
@@ -106,7 +112,7 @@ class _Batch:
 
     def terms(self, y, tau, idx):
         R = B.quat_to_matrix(y[:, :4])
-        W, p_t = self.wrench(tau, idx, R)
+        W, p_t = self.wrench(tau, idx, R, y)
         tm = rolling_terms(
             y, self.I[idx], self.mass[idx], self.com[idx], self.foot, self.k, g=self.g, W_applied=W
         )
@@ -123,12 +129,17 @@ class _Batch:
         k4 = rolling_rhs(self.terms(y4, tau + h, idx)[0], y4)
         return y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
 
-    def landing_height(self, y, idx):
-        """Height of the landing sole's lowest point above the floor."""
+    def landing_height(self, y, idx, tau: float = 0.0):
+        """Height of the landing sole's lowest point above the floor (the sole fixed in the body,
+        or, with a law, where the law puts it at ``tau``)."""
         R = B.quat_to_matrix(y[:, :4])
         ez_b = R[:, 2, :]  # the world z axis in body coordinates
-        v = B.matvec(B.transpose(self.LQ[idx]), ez_b)
-        return y[:, 6] + B.dot(ez_b, self.Lc[idx]) - np.sqrt(B.dot(self.a2[idx], v * v))
+        if self.law is not None:
+            Lc, LQ = self.law.sole_in_body(tau, y, idx)
+        else:
+            Lc, LQ = self.Lc[idx], self.LQ[idx]
+        v = B.matvec(B.transpose(LQ), ez_b)
+        return y[:, 6] + B.dot(ez_b, Lc) - np.sqrt(B.dot(self.a2[idx], v * v))
 
     def checks(self, y, tau, idx):
         """The terms, the floor's normal force, the contact's margin on the usable surface, the
@@ -152,7 +163,7 @@ def _refine_strike(bt: _Batch, i: int, y_i, tau: float, dt: float, h_lo, h_hi, y
     for _it in range(4):
         a = lo + (hi - lo) * hlo / (hlo - hhi) if hlo != hhi else hi
         yi = bt.rk4(y_i, tau, a, idx)
-        ha = float(bt.landing_height(yi, idx)[0])
+        ha = float(bt.landing_height(yi, idx, tau + a)[0])
         if abs(ha) < 1e-9:
             break
         if ha > 0:
@@ -181,6 +192,7 @@ def integrate_steps(
     t_max: float = 1.2,
     max_lean_deg: float = 60.0,
     g: float = 9.81,
+    law=None,
 ) -> list[TaskResult]:
     """Integrate Theorem 1 (Eq. 36, :func:`reduced_model.rolling.rolling_terms`) for a batch of
     steps with classical RK4 at a fixed step ``dt``, each with its own locked inertia and applied
@@ -188,10 +200,17 @@ def integrate_steps(
     ~1e-9 m), the contact leaves the usable surface, the floor would pull (lift-off), the body
     leans more than ``max_lean_deg`` or ``t_max`` passes. The stance sole must be the same for all
     tasks (it is: every stance foot frame carries the same sole). Checked against the adaptive
-    reference :func:`reduced_model.rolling.simulate_rolling` in ``tests/test_walking.py``."""
+    reference :func:`reduced_model.rolling.simulate_rolling` in ``tests/test_walking.py``.
+
+    ``law``: the controller's laws evaluated on the reduced state (the causal predictor,
+    :class:`validation.walking.causal.SwingLaw`): the landing sole moves as the swing law puts it
+    (``law.sole_in_body(tau, y, idx)``), the push-off torque is ``law.push_torque(tau, y, idx)``
+    and a strike counts only after ``law.min_swing_s`` (the controller's rule); the landing foot
+    starts on the floor, so no start check."""
     if not tasks:
         return []
-    bt = _Batch(tasks, spin=spin, max_lean_deg=max_lean_deg, g=g)
+    bt = _Batch(tasks, spin=spin, max_lean_deg=max_lean_deg, g=g, law=law)
+    min_swing = 0.0 if law is None else law.min_swing_s
     foot = bt.foot
     N = len(tasks)
     y = np.stack([np.asarray(t.y0, float) for t in tasks])
@@ -199,10 +218,10 @@ def integrate_steps(
     t_stop = np.full(N, np.nan)
     y_end: list[np.ndarray | None] = [None] * N
     work = np.zeros(N)
-    h0 = bt.landing_height(y, np.arange(N))
+    h0 = bt.landing_height(y, np.arange(N), 0.0)
     active = []
     for i in range(N):
-        if h0[i] < -1e-5:
+        if law is None and h0[i] < -1e-5:
             status[i] = f"invalid_start:landing foot {-h0[i]:.4f} m below the floor"
             t_stop[i] = 0.0
         else:
@@ -226,17 +245,23 @@ def integrate_steps(
         tau_new = tau + dt
         tm, fz, margin, lean, pw = bt.checks(ya, tau_new, active)
         work[active] += 0.5 * dt * (pw_prev + pw)
-        hl = bt.landing_height(ya, active)
+        hl = bt.landing_height(ya, active, tau_new)
         r0 = (ya[:, 4:7] + B.matvec(tm.R, tm.r_1))[:, :2]
         trail[n + 1, active] = r0
         t_trail[n + 1, active] = tau_new
         n_trail[active] = n + 2
-        struck = (hl <= 0.0) & (h_prev[active] > 0.0)
+        if law is None:
+            struck = (hl <= 0.0) & (h_prev[active] > 0.0)
+        else:  # a contact after the minimum swing time (the controller's heel-strike rule)
+            struck = (hl <= 0.0) & (tau_new >= min_swing)
         bad = ~np.all(np.isfinite(ya), axis=1)
         stop = struck | (margin < 0) | (fz < 0) | (lean < 0) | bad
         for j in np.flatnonzero(stop):
             i = active[j]
-            if struck[j]:
+            if struck[j] and h_prev[i] <= 0.0:
+                a, yi = dt, ya[j : j + 1]  # already on the floor when the swing may end
+                status[i], t_stop[i] = f"{StopReason.STRIKE}:{tasks[i].landing}", tau + a
+            elif struck[j]:
                 a, yi = _refine_strike(
                     bt, i, y[i : i + 1], tau, dt, h_prev[i], hl[j], ya[j : j + 1]
                 )

@@ -300,6 +300,7 @@ def _impact_and_task(
         contact_mj=np.asarray(step.contact_strike[:2], float),
         y_end=None,
         push_off_work_mj_J=float(step.push_off_work_J),
+        ke_not_locked_J=float(max(ke_pre - ke_locked, 0.0)),
     )
     return _Pending(pred, task)
 

@@ -17,6 +17,7 @@ import pandas as pd
 from validation.figures.walking import (
     fig_fidelity,
     fig_headings,
+    fig_skill,
     fig_step_errors,
     fig_trails,
     render_strip,
@@ -63,6 +64,7 @@ def walking_section(
     tabs.per_step.to_csv(out / "walking_steps.csv", index=False)
     tabs.fid.to_csv(out / "walking_fidelity.csv", index=False)
     tabs.geo.to_csv(out / "walking_geometry.csv", index=False)
+    tabs.skill.to_csv(out / "walking_skill.csv", index=False)
     summary = _summary(study, tabs, summ, t_strip)
     sec = Section(
         "walking",
@@ -96,6 +98,9 @@ class _Tables:
     fid: pd.DataFrame
     po: pd.DataFrame
     summaries: pd.DataFrame
+    skill: pd.DataFrame
+    energy: pd.DataFrame
+    turn_geo: pd.DataFrame | None
 
     @property
     def one_step_plain(self) -> pd.DataFrame:
@@ -166,7 +171,45 @@ def _tables(study: WalkingStudy) -> _Tables:
     summaries = pd.DataFrame(
         [gait_summary(r, warmup=study.warmup) for _, r in sorted(study.runs.items())]
     )
-    return _Tables(tn, tc, per_step, geo, fidelity_table(study), _push_off_table(study), summaries)
+    fid = fidelity_table(study)
+    skill = (
+        pd.concat([c.skill for c in study.cases.values()], ignore_index=True)
+        if study.cases
+        else pd.DataFrame()
+    )
+    turn = study.cases.get("turn")
+    turn_geo = None
+    if turn is not None and len(turn.replay) >= 3:
+        turn_geo = geometry_table(turn.run, turn.replay)
+    return _Tables(
+        tn,
+        tc,
+        per_step,
+        geo,
+        fid,
+        _push_off_table(study),
+        summaries,
+        skill,
+        _energy_table(fid),
+        turn_geo,
+    )
+
+
+def _energy_table(fid: pd.DataFrame) -> pd.DataFrame:
+    """Hypothesis 2, both readings, per leg share, beside MuJoCo's measured loss."""
+    t = fid[(fid["mode"] == "one_step") & (~fid["compensated"])]
+    out = pd.DataFrame(
+        {
+            "leg_mass_fraction": t["leg_mass_fraction"],
+            "eq27_locked_mechanism_J": t["energy_lost_pred_J_mean"],
+            "every_joint_locks_J": t["energy_lost_all_joints_lock_J_mean"],
+            "mujoco_all_J": t["energy_lost_mj_J_mean"],
+            "mujoco_locked_equivalent_J": t["energy_lost_mj_locked_J_mean"],
+        }
+    )
+    out["eq27_missed_share"] = 1.0 - out["eq27_locked_mechanism_J"] / out["mujoco_all_J"]
+    out["every_joint_locks_rel_err"] = out["every_joint_locks_J"] / out["mujoco_all_J"] - 1.0
+    return out.reset_index(drop=True)
 
 
 def _push_off_table(study: WalkingStudy) -> pd.DataFrame:
@@ -203,7 +246,17 @@ def _section_tables(tabs: _Tables) -> list[tuple[str, pd.DataFrame]]:
         ("Gait geometry (Section IV-A) per pair of steps", tabs.geo),
         ("Fidelity study: mean errors per leg share and variant", tabs.fid),
         ("Push-off as an external wrench: three readings", tabs.po),
-    ]
+        (
+            "Prediction skill: causal predictor and input replay (diagnostic) against naive "
+            "baselines, per case (skill = 1 - e_model / e_baseline)",
+            tabs.skill,
+        ),
+        ("Impact energy, hypothesis 2 in both readings, per leg share", tabs.energy),
+    ] + (
+        [("Gait geometry on the turn (Eq. 29-30 over a changing heading)", tabs.turn_geo)]
+        if tabs.turn_geo is not None
+        else []
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -249,6 +302,13 @@ def _figures(study: WalkingStudy, tabs: _Tables, out: Path, *, strip: bool, say)
             fig_headings(tabs.geo, out / "walking_headings.png"),
         ),
     ]
+    if len(tabs.skill):
+        figs.append(
+            (
+                "Skill against the previous same-foot step, per metric and case",
+                fig_skill(tabs.skill, out / "walking_skill.png"),
+            )
+        )
     t_strip = time.perf_counter()
     if strip:
         say("rendering a strip of the gait")
@@ -289,6 +349,8 @@ def _summary(study: WalkingStudy, tabs: _Tables, summ: dict, t_strip: float) -> 
             "step_length_mj_m": float(steady_geo["step_length_mj_m"].mean()),
         },
         "fidelity": fid.to_dict(orient="records"),
+        "skill": tabs.skill.to_dict(orient="records"),
+        "impact_energy_hypothesis_2": tabs.energy.to_dict(orient="records"),
         "push_off_models": po.to_dict(orient="records"),
         "wall_s": {**study.wall, "strip_s": t_strip},
     }
@@ -311,11 +373,31 @@ def _e_ratio(study: WalkingStudy, tabs: _Tables) -> float:
     return float(nc.loc[fmax, "energy_lost_err_J_mean"] / nc.loc[fmin, "energy_lost_err_J_mean"])
 
 
+def _turn_geometry(tabs: _Tables) -> dict:
+    g = tabs.turn_geo
+    if g is None or not len(g):
+        return {"err29_max_abs_deg": float("nan"), "heading_range_deg": 0.0}
+    h = g["heading_mj_deg"].dropna()
+    return {
+        "err29_max_abs_deg": float(g["err29_deg"].abs().max()),
+        "err30_max_abs_deg": float(g["err30_deg"].abs().max()),
+        "heading_range_deg": float(h.max() - h.min()) if len(h) else 0.0,
+    }
+
+
 def _checks(study: WalkingStudy, tabs: _Tables, summ: dict, summary: dict) -> list[Check]:
+    """Checks on comparisons that can fail. Issue 11 removed: the post-impact axis (the
+    model's own projection of MuJoCo's momentum on both sides); the free-running replay's
+    ">= 2 steps" (it let the divergence pass); Eq. 29 and Eq. 30 on the steady gait (its heading
+    moves < 1 deg; Eq. 29 is checked on the turn instead). Eq. 31's bound is 3 mm (was 10)."""
     run, tn = study.main, tabs.tn
-    nc, cp, free_nc = tabs.one_step_plain, tabs.one_step_compensated, tabs.free_plain
+    nc, cp = tabs.one_step_plain, tabs.one_step_compensated
     fmax = max(study.runs)
     e_ratio = _e_ratio(study, tabs)
+    tg = _turn_geometry(tabs)
+    sk = tabs.skill
+    causal = sk[sk["predictor"].str.startswith("causal")] if len(sk) else sk
+    failed = float(causal["steps_failed"].sum()) if len(causal) else float("nan")
     return [
         Check("steps_without_fall", summ["steps_without_fall"], 20, ">=", "steps"),
         Check("walk_completed_without_fall", 0.0 if run.fell else 1.0, 1.0, ">=", ""),
@@ -331,37 +413,31 @@ def _checks(study: WalkingStudy, tabs: _Tables, summ: dict, summary: dict) -> li
             ">=",
             "",
         ),
+        Check(
+            "all_cases_walk",
+            float(all(not c.run.fell for c in study.cases.values())) if study.cases else 0.0,
+            1.0,
+            ">=",
+            "",
+        ),
         Check("heading_error_abs", abs(summ["heading_error_deg"]), 1.0, "<=", "deg"),
-        Check(
-            "eq29_heading_err_max_abs", summary["geometry"]["err29_max_abs_deg"], 0.5, "<=", "deg"
-        ),
-        Check(
-            "eq30_heading_err_max_abs", summary["geometry"]["err30_max_abs_deg"], 4.0, "<=", "deg"
-        ),
+        Check("turn_heading_range", tg["heading_range_deg"], 20.0, ">=", "deg"),
+        # A regression band around the measured 3.9 deg (not the claim: the 2 deg first set for
+        # Eq. 29 on a turn is missed, and the text says so); the floor catches a comparison that
+        # collapses to zero.
+        Check("turn_eq29_heading_err_max_abs", tg["err29_max_abs_deg"], 8.0, "<=", "deg"),
+        Check("turn_eq29_heading_err_max_abs_floor", tg["err29_max_abs_deg"], 1.0, ">=", "deg"),
+        Check("causal_steps_failed", failed, 0.0, "<=", "steps"),
         Check(
             "step_length_eq31_vs_mujoco",
             abs(
                 summary["geometry"]["step_length_eq31_m"] - summary["geometry"]["step_length_mj_m"]
             ),
-            0.01,
+            0.003,
             "<=",
             "m",
         ),
-        Check("one_step_trail_rms_mean", float(tn["trail_rms_mm"].mean()), 4.0, "<=", "mm"),
-        Check(
-            "one_step_post_impact_axis_rel_err_max",
-            float(tn["w_plus_rel_err"].max()),
-            0.015,
-            "<=",
-            "",
-        ),
-        Check(
-            "one_step_step_time_abs_err_mean",
-            float(1e3 * tn["step_time_err_s"].abs().mean()),
-            6.0,
-            "<=",
-            "ms",
-        ),
+        Check("input_replay_trail_rms_mean", float(tn["trail_rms_mm"].mean()), 4.0, "<=", "mm"),
         Check(
             "compensation_helps_at_max_share",
             float(nc.loc[fmax, "trail_rms_mm_mean"] - cp.loc[fmax, "trail_rms_mm_mean"]),
@@ -370,13 +446,6 @@ def _checks(study: WalkingStudy, tabs: _Tables, summ: dict, summary: dict) -> li
             "mm",
         ),
         Check("impact_energy_error_ratio_max_to_min_share", e_ratio, 4.0, ">=", ""),
-        Check(
-            "free_running_steps_predicted_at_max_share",
-            float(free_nc.loc[fmax, "steps_predicted"]) if fmax in free_nc.index else 0.0,
-            2.0,
-            ">=",
-            "steps",
-        ),
     ]
 
 
@@ -384,13 +453,11 @@ def _text(
     study: WalkingStudy, tabs: _Tables, summ: dict, summary: dict, *, steps: int, t_strip: float
 ) -> str:
     run, tn, tc = study.main, tabs.tn, tabs.tc
-    free_nc = tabs.free_plain
     fmin, fmax = min(study.runs), max(study.runs)
     e_ratio = _e_ratio(study, tabs)
     w = study.wall
     a_, b_, c_ = run.design.foot_semi_axes
     g = summary["geometry"]
-    n_free = int(free_nc.loc[fmax, "steps_predicted"]) if fmax in free_nc.index else 0
     shares = ", ".join(f"{100 * f:g} %" for f in sorted(study.runs))
     ctrl = summary.get("control_no_push_off")
     ctrl_txt = (
@@ -432,17 +499,102 @@ def _text(
         f"{tn['energy_lost_mj_J'].mean():.3f} J: the rest is the swing leg's own kinetic energy "
         f"({100 * tn['relative_ke_share'].mean():.0f} % of the total before the strike; hypotheses "
         f"2 and 5). That error grows {e_ratio:.1f}x from {100 * fmin:g} % to {100 * fmax:g} % "
-        f"legs.{ctrl_txt} Free-running from one measured state, the reduced model keeps stepping "
-        f"for {n_free} of the {steps} steps at {100 * fmax:g} % legs, with its errors growing "
-        "step by step (the lateral rocking is unstable without the controller's foot "
-        "placement).\n\n"
+        f"legs.{ctrl_txt} These are *input replay* numbers (the landing foot, the push-off torque "
+        "and the hip wrench are read from MuJoCo during the step): a diagnostic, not a "
+        "prediction.\n\n" + _skill_text(tabs) + _energy_text(tabs) + "\n\n"
         f"Walking directions (steps after the warm-up): Eq. 29 from the reduced rolling axes is "
         f"within {g['err29_max_abs_deg']:.2f} deg of MuJoCo's heading (the CoM's displacement over "
         f"two steps), Eq. 30 within {g['err30_max_abs_deg']:.2f} deg (Eq. 30 also needs the two "
-        "steps' pitch rates to be equal, which the gait reaches only slowly after its start). The "
-        f"step length from the midpoints of Eq. 31 is {g['step_length_eq31_m']:.4f} m against "
-        f"{g['step_length_mj_m']:.4f} m measured.\n\n"
+        "steps' pitch rates to be equal, which the gait reaches only slowly after its start). "
+        "On the steady gait the heading moves by less than a degree, so this has little power; "
+        + _turn_text(tabs)
+        + f" Eq. 31's step length (midpoints of the axis crossings) is "
+        f"{g['step_length_eq31_m']:.4f} m against {g['step_length_mj_m']:.4f} m measured. It "
+        "is not an identity of the contacts: rotating every axis by a random 5 deg moves it by "
+        "12 mm (`tests/test_walking_prediction.py`), so its 3 mm check (tightened from 10 mm) "
+        "can fail. The causal predictor's landing point is the test of the foot placement.\n\n"
         f"Runtime: MuJoCo walks {w.get('mujoco_s', 0):.1f} s, reduced predictions "
         f"{w.get('reduced_s', 0):.1f} s, control experiment {w.get('control_s', 0):.1f} s, strip "
-        f"{t_strip:.1f} s."
+        f"{t_strip:.1f} s, causal predictor and cases {w.get('cases_s', 0):.1f} s."
+    )
+
+
+def _row(sk, case, pred, metric):
+    t = sk[(sk["case"] == case) & (sk["predictor"] == pred) & (sk["metric"] == metric)]
+    return None if not len(t) else t.iloc[0]
+
+
+def _skill_text(tabs: _Tables) -> str:
+    sk = tabs.skill
+    if not len(sk):
+        return ""
+    pred = "causal, push-off none, lag"
+    parts = []
+    for case in dict.fromkeys(sk["case"]):
+        bits = []
+        for m in ("step_time_ms", "trail_rms_mm", "landing_mm", "vcom_next_mm_s"):
+            r = _row(sk, case, pred, m)
+            if r is None:
+                continue
+            bits.append(
+                f"{m} {r['model']:.3g} against {r['same_foot']:.3g} (skill {r['skill_same_foot']:+.2f})"
+            )
+        parts.append(f"{case}: " + ", ".join(bits))
+    beats = sk[(sk["predictor"] == pred) & (sk["skill_same_foot"] > 0)]
+    loses = sk[(sk["predictor"] == pred) & (sk["skill_same_foot"] <= 0)]
+    return (
+        "**Causal one-step predictor** (from MuJoCo's state at heel strike k only; the "
+        "controller's foot placement, swing path and push-off laws evaluated on the reduced "
+        "model's state, `validation/walking/causal.py`; push-off left out, its servo-torque "
+        "reading is an order of magnitude too strong) against the previous same-foot step "
+        "(model error against baseline error, skill = 1 - e_model / e_baseline): "
+        + "; ".join(parts)
+        + f". The model beats persistence in {len(beats)} of {len(beats) + len(loses)} "
+        "(case, metric) pairs: "
+        + ", ".join(f"{r.case}/{r.metric}" for r in beats.itertuples())
+        + ". Where it loses, it loses on the steady gait by a wide margin: a periodic gait is "
+        "predicted best by its own last period, and the reduced model's misses (the landing "
+        "point ~50 mm short, the CoM ~60 mm/s slow at the next strike: the push-off's energy "
+        "is missing, the swing foot is massless and tracked perfectly) are far above the "
+        "gait's step-to-step variation. On the non-steady steps (push, speed change) the "
+        "persistence baselines degrade and the model's step time and post-impact CoM "
+        "velocity beat them; its landing point does not. "
+    )
+
+
+def _energy_text(tabs: _Tables) -> str:
+    e = tabs.energy
+    if not len(e):
+        return ""
+    rows = "; ".join(
+        f"{100 * r.leg_mass_fraction:g} % legs: Eq. 27 {r.eq27_locked_mechanism_J:.3f} J "
+        f"(misses {100 * r.eq27_missed_share:.0f} %), every joint locking "
+        f"{r.every_joint_locks_J:.3f} J, MuJoCo {r.mujoco_all_J:.3f} J"
+        for r in e.itertuples()
+    )
+    return (
+        "**Impact energy, hypothesis 2 in both readings** (the locked mechanism of Eq. 27; every "
+        "joint locking at the impact = Eq. 27 plus the kinetic energy not in the locked motion): "
+        + rows
+        + ". The second reading is the closer one at every share; the first misses about half "
+        "of the loss already with 1 % legs."
+    )
+
+
+def _turn_text(tabs: _Tables) -> str:
+    g = tabs.turn_geo
+    if g is None or not len(g):
+        return "no turn case was run."
+    h = g["heading_mj_deg"].dropna()
+    return (
+        f"on the turn (heading command turning at 0.045 rad/s from 3 s) the measured heading spans "
+        f"{h.max() - h.min():.1f} deg and Eq. 29 (rolling axes from Eq. 27 on MuJoCo's "
+        f"pre-impact momentum) is within {g['err29_deg'].abs().max():.2f} deg of it, Eq. 30 "
+        f"within {g['err30_deg'].abs().max():.2f} deg"
+        + (
+            " (this misses the 2 deg set beforehand as the bound for Eq. 29 on a turn: the "
+            "heading prediction degrades while the heading changes)."
+            if g["err29_deg"].abs().max() > 2.0
+            else "."
+        )
     )

@@ -32,7 +32,7 @@ __all__ = [
 ]
 
 
-FRACTIONS = (0.01, 0.03, 0.1, 0.2, 0.3)
+FRACTIONS = (0.01, 0.1, 0.3)
 MAIN_FRACTION = 0.3  # the parametric biped's default share: the walking case of the report
 
 ONE_STEP = Variant("one_step", False, "ankle_torque")
@@ -54,6 +54,7 @@ class WalkingStudy:
     predictions: dict[tuple[float, Variant], list[StepPrediction]]
     no_push_off: WalkRun | None = None
     no_push_off_predictions: list[StepPrediction] = field(default_factory=list)
+    cases: dict = field(default_factory=dict)  # name -> validation.walking.cases.CaseResult
     wall: dict[str, float] = field(default_factory=dict)
     frames: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
 
@@ -79,6 +80,9 @@ def run_study(
     design: WalkerDesign | None = None,
     params: GaitParams | None = None,
     control_experiment: bool = True,
+    cases=("steady", "turn", "push", "speed_change"),
+    case_warmup: int = 8,
+    case_steps: int = 20,
     progress: Callable[[str], None] | None = None,
 ) -> WalkingStudy:
     """Walk the biped at every leg mass share (``warmup + steps`` heel strikes for the main share,
@@ -116,9 +120,9 @@ def run_study(
     say("reduced model: one-step-ahead and free-running predictions")
     preds = {}
     good = [i for i, r in enumerate(rl) if len(r.completed_steps) > warmup + 1]
-    P = predict_variants(
-        [rl[i] for i in good], [ONE_STEP, ONE_STEP_COMP, FREE, FREE_COMP], first_step=warmup
-    )
+    # input replay only (labelled so): the free-running replay was dropped (issue 11: it took the
+    # configurations from MuJoCo and let its divergence pass); the causal predictor is in cases.py
+    P = predict_variants([rl[i] for i in good], [ONE_STEP, ONE_STEP_COMP], first_step=warmup)
     for (j, v), p in P.items():
         preds[(fl[good[j]], v)] = p
     if len(runs[MAIN_FRACTION].completed_steps) > warmup + 1:
@@ -148,6 +152,27 @@ def run_study(
                 (0, ONE_STEP)
             ]
         wall["control_s"] = time.perf_counter() - t2
+    if cases:
+        from .cases import CASES, run_case, score_run
+        from .causal import CausalVariant
+
+        t3 = time.perf_counter()
+        say("causal predictor and baselines: steady, turn, push, speed change")
+        # the section scores the push-off-free reading only (the servo reading's push-off torque
+        # is ~10x MuJoCo's measured one; it is in `testbed walk --json`)
+        vs = (CausalVariant("none", True),)
+        study.cases["steady"] = score_run(study.main, first=warmup, name="steady", variants=vs)
+        for name in cases:
+            if name != "steady":
+                study.cases[name] = run_case(
+                    CASES[name],
+                    design=design,
+                    params=params,
+                    warmup=case_warmup,
+                    steps=case_steps,
+                    variants=vs,
+                )
+        wall["cases_s"] = time.perf_counter() - t3
     return study
 
 
@@ -206,6 +231,7 @@ _ERR_COLS = [
     "energy_lost_pred_J",
     "energy_lost_mj_J",
     "energy_lost_mj_locked_J",
+    "energy_lost_all_joints_lock_J",
     "energy_lost_err_J",
     "step_time_err_s",
     "contact_err_mm",

@@ -1,0 +1,216 @@
+"""Issue 11: the causal one-step predictor, the shared controller laws, baselines and skill, and
+perturbation tests showing that every reported prediction metric can move.
+
+One short walk (8 warm-up + 6 compared steps, 30 % legs) is shared by the module."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mujoco_models import gait_laws as GL
+from mujoco_models.gait_controller import GaitParams, _ry, _rz
+from mujoco_models.walk import walk
+from mujoco_models.walker import WalkerDesign
+from reduced_model.gait import gait_geometry
+from validation.cli import main
+from validation.walking.causal import CausalVariant, predict_causal
+from validation.walking.skill import (
+    METRICS,
+    measured_steps,
+    predicted_local,
+    skill_table,
+    step_errors,
+)
+
+WARMUP, STEPS = 8, 6
+NONE = CausalVariant("none", True)
+
+
+@pytest.fixture(scope="module")
+def run():
+    return walk(WalkerDesign(), GaitParams(), steps=WARMUP + STEPS)
+
+
+@pytest.fixture(scope="module")
+def compared(run):
+    return list(range(WARMUP, len(run.completed_steps)))
+
+
+def _errors(run, compared, **perturb):
+    meas = measured_steps(run, range(WARMUP - 2, len(run.completed_steps)))
+    preds = {
+        p.index: predicted_local(p, meas[p.index])
+        for p in predict_causal(run, compared, NONE, **perturb)
+        if p.status.startswith("foot_strike")
+    }
+    return step_errors(preds, meas, compared)
+
+
+# ---- the shared laws -------------------------------------------------------------------------
+
+
+def test_landing_point_against_hand_computation():
+    p = GaitParams(heading_rad=0.3)
+    com, v = np.array([1.0, 2.0, 0.8]), np.array([0.4, -0.1, 0.0])
+    land, v_fwd = GL.landing_point(p, com, v, 0.3, 0.5, 1.0, 3.5, 0.05)
+    c, s = math.cos(0.3), math.sin(0.3)
+    vf, vl = c * 0.4 - s * 0.1, -s * 0.4 - c * 0.1
+    fwd = min(max(vf * p.swing_time_s / 2 + p.k_speed * (vf - 0.5), -0.05), 0.2)
+    lat = p.step_half_width_m + p.k_lateral * vl / 3.5
+    assert v_fwd == pytest.approx(vf, abs=1e-12)
+    np.testing.assert_allclose(
+        land, [1 + c * fwd - s * lat, 2 + s * fwd + c * lat, 0.05], atol=1e-12
+    )
+
+
+def test_foot_rotation_matches_the_controllers_rotation_matrices():
+    p = GaitParams()
+    for h, a in ((0.0, 0.0), (0.4, 0.5), (-1.0, 1.0)):
+        np.testing.assert_allclose(
+            GL.swing_foot_rotation(p, h, a), _rz(h) @ _ry(-p.toe_up_rad * a), atol=1e-14
+        )
+
+
+def test_push_off_closed_form_against_the_controllers_ramp():
+    """The controller integrates the push-off tick by tick; the law's closed form must agree."""
+    p = GaitParams()
+    dt, th, t_po, phis = 1e-3, 0.0, 0.0, np.arange(0.0, 0.45, 1e-3)
+    for phi in phis:
+        if th > 0.0 or phi / p.swing_time_s >= p.push_off_phase:
+            amp = float(GL.push_off_amplitude(p, 0.3, p.v_des))
+            th = min(th + p.push_off_rate * max(phi - t_po, 0.0), amp)
+        t_po = phi
+        assert float(GL.push_off_angle(p, phi, 0.3, p.v_des)) == pytest.approx(th, abs=dt * 0.11)
+
+
+def test_commands_turn_and_speed_change():
+    p = GaitParams(turn_rate_rad_s=0.1, turn_start_s=2.0, v_des_after=0.8, speed_change_s=5.0)
+    assert GL.heading_at(p, 1.0) == 0.0 and GL.heading_at(p, 4.0) == pytest.approx(0.2)
+    assert GL.v_des_at(p, 4.9) == 0.5 and GL.v_des_at(p, 5.0) == 0.8
+
+
+# ---- the causal predictor ---------------------------------------------------------------------
+
+
+def test_causal_prediction_uses_nothing_after_the_heel_strike(run, compared):
+    """Corrupt everything MuJoCo recorded after heel strike k: the prediction must not change."""
+    k = compared[0]
+    ref = predict_causal(run, [k], NONE)[0]
+    bad = copy.copy(run)
+    bad.steps = [copy.copy(s) for s in run.steps]
+    s = bad.steps[k]
+    s.samples = s.samples * np.nan
+    s.post = None
+    s.t_end = None
+    for j in range(k + 1, len(bad.steps)):
+        bad.steps[j] = copy.copy(bad.steps[k - 1])  # a wrong future
+    out = predict_causal(bad, [k], NONE)[0]
+    assert out.status == ref.status
+    assert out.t_step == ref.t_step
+    np.testing.assert_array_equal(out.trail, ref.trail)
+    np.testing.assert_array_equal(out.landing, ref.landing)
+
+
+def test_causal_predictor_steps_and_errors(run, compared):
+    e = _errors(run, compared)
+    assert e["model_ok"].all(), "every compared step must end with a strike of the landing foot"
+    # stated from the study (docs/walking.md): step time within 5 ms, trail within 5 mm, landing
+    # within 80 mm (the model misses the push-off's energy: ~50 mm short)
+    assert e["step_time_ms_model"].mean() < 5.0
+    assert e["trail_rms_mm_model"].mean() < 5.0
+    assert e["landing_mm_model"].mean() < 80.0
+
+
+# ---- perturbation tests: every metric moves ----------------------------------------------------
+
+
+def test_every_metric_moves_under_a_wrong_inertia(run, compared):
+    e0 = _errors(run, compared)
+    e1 = _errors(run, compared, inertia_scale=1.5)
+    moved = {
+        m: abs(e1[f"{m}_model"].mean() - e0[f"{m}_model"].mean()) / e0[f"{m}_model"].mean()
+        for m in METRICS
+    }
+    print({m: round(v, 3) for m, v in moved.items()})
+    for m in ("step_time_ms", "trail_rms_mm", "landing_mm", "vcom_next_mm_s", "vcom_post_mm_s"):
+        assert moved[m] > 0.05, f"{m} moved only {100 * moved[m]:.1f} % with the inertia x1.5"
+    # the shank's measured rotation is far from the locked body's (ringing): it moves less
+    assert moved["w_post_mrad_s"] > 0.005
+
+
+def test_post_impact_metrics_move_when_eq27_loses_its_no_spin_row(run, compared):
+    e0 = _errors(run, compared)
+    e1 = _errors(run, compared, spin_row=False)
+    for m in ("vcom_post_mm_s", "w_post_mrad_s"):
+        assert e1[f"{m}_model"].mean() != pytest.approx(e0[f"{m}_model"].mean(), rel=1e-3), m
+
+
+# ---- baselines and skill -------------------------------------------------------------------------
+
+
+def test_skill_scores_on_synthetic_steps():
+    """A perfect model has skill 1 against every baseline; a model equal to the same-foot
+    baseline has skill 0 against it."""
+    rng = np.random.default_rng(0)
+    meas = {}
+    for k in range(1, 9):
+        foot = "right" if k % 2 else "left"
+        sg = 1.0 if foot == "right" else -1.0
+        t = np.linspace(0, 0.4, 20)
+        meas[k] = {
+            "stance": foot,
+            "T": np.array([0.42 + 0.01 * rng.standard_normal()]),
+            "trail": np.column_stack([t, 0.2 * t, sg * 0.01 * t + 1e-3 * rng.standard_normal(20)]),
+            "landing": np.array([0.13, sg * 0.2]) + 1e-3 * rng.standard_normal(2),
+            "vcom_next": np.array([0.3, sg * 0.25, -0.05]) + 1e-2 * rng.standard_normal(3),
+            "vcom_post": np.array([0.3, sg * 0.2, 0.0]) + 1e-2 * rng.standard_normal(3),
+            "w_post": np.array([sg * 0.3, 0.4, 0.0]) + 1e-2 * rng.standard_normal(3),
+        }
+    compared = list(range(3, 9))
+    perfect = {k: meas[k] for k in compared}
+    sk = skill_table(step_errors(perfect, meas, compared), predictor="p", case="c")
+    assert np.allclose(sk["skill_same_foot"], 1.0) and np.allclose(sk["skill_mean"], 1.0)
+    persist = {k: meas[k - 2] for k in compared}
+    sk = skill_table(step_errors(persist, meas, compared), predictor="p", case="c")
+    assert np.allclose(sk["skill_same_foot"], 0.0, atol=1e-12)
+
+
+def test_eq31_step_length_moves_with_the_axes(run, compared):
+    """Is Eq. 31's step length an identity of the contacts? No: rotating every rolling axis by a
+    random 5 deg about the vertical moves it by more than 3 mm (12 mm measured), so the report's
+    3 mm check of Eq. 31 against the measured step length can fail."""
+    ks = list(range(WARMUP, len(run.completed_steps)))
+    C = [run.steps[k].contact_strike[:2] for k in ks]
+    W = [np.array([(-1) ** k * 0.3, 0.4, 0.0]) for k in ks]
+    g0 = gait_geometry(C, W, feet=[run.steps[k].stance for k in ks])
+    rng = np.random.default_rng(1)
+    W2 = []
+    for w in W:
+        a = math.radians(5.0) * rng.standard_normal()
+        W2.append(_rz(a) @ w)
+    g1 = gait_geometry(C, W2, feet=[run.steps[k].stance for k in ks])
+    d = (g1["step_length_m"] - g0["step_length_m"]).abs().max()
+    assert d > 3e-3, f"Eq. 31 step length moved only {1e3 * d:.2f} mm"
+
+
+def test_cli_walk_reports_skill_for_a_turn_and_a_push(tmp_path, capsys):
+    rc = main(
+        [
+            "walk",
+            "--steps", "4", "--warmup", "4", "--out", str(tmp_path), "--json",
+            "--turn-rate", "2", "--turn-start", "0.5", "--push", "0", "20", "0",
+            "--push-at", "1.0", "--torso-com-height", "0.02",
+        ]
+    )  # fmt: skip
+    assert rc == 0
+    text = capsys.readouterr().out
+    js = json.loads(text[text.index("{") :])
+    rows = js["prediction_skill"]
+    assert {r["metric"] for r in rows} == set(METRICS)
+    assert all("skill_same_foot" in r and "skill_previous" in r and "skill_mean" in r for r in rows)
+    assert (tmp_path / "walk_skill.csv").exists()
