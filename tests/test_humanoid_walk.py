@@ -1,0 +1,101 @@
+"""Unitree G1 walking in MuJoCo on its ellipsoidal soles (issue 16): a short walk of the controller
+of :mod:`mujoco_models.humanoid_gait`. The bands are set around the 60-step run of
+:func:`mujoco_models.humanoid_walk.walk_humanoid` with the default parameters (steps 3-60: speed
+0.34 m/s, step length 0.137 m, width 0.29 m, period 0.404 s; see the module docstring); the long run
+itself belongs to the report."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mujoco_models.humanoid_gait import LEG_JOINTS, SIDES, HumanoidGaitParams, LegIK
+from mujoco_models.humanoid_walk import build_walking_humanoid, walk_humanoid
+
+STEPS = 6
+
+
+@pytest.fixture(scope="module")
+def g1_sim():
+    return build_walking_humanoid("g1")
+
+
+@pytest.fixture(scope="module")
+def short_walk(g1_sim):
+    return walk_humanoid("g1", steps=STEPS, sim=g1_sim)
+
+
+def test_short_walk_does_not_fall(short_walk):
+    assert short_walk.stop == "completed", short_walk.stop
+    assert len(short_walk.steps) == STEPS
+
+
+def test_steps_alternate(short_walk):
+    feet = list(short_walk.steps["stance_foot"])
+    assert all(a != b for a, b in zip(feet, feet[1:], strict=False)), feet
+    assert set(feet) == set(SIDES)
+
+
+def test_gait_in_measured_bands(short_walk):
+    s = short_walk.summary(skip=2)
+    # bands around the long run's values, wide enough for the start transient of a short walk
+    assert 0.25 <= s["speed_m_s"] <= 0.45, s
+    assert 0.10 <= s["step_length_m"] <= 0.18, s
+    assert 0.25 <= s["step_width_m"] <= 0.33, s
+    assert 0.37 <= s["period_s"] <= 0.44, s
+    assert abs(s["heading_drift_deg"]) < 3.0, s
+    # the stance lock holds: locked joints stay within 0.02 rad of their lock angles
+    assert short_walk.steps["max_lock_error_rad"].max() < 0.02
+    assert 5.0 < s["stance_effort_rms_Nm"] < 30.0, s
+
+
+def test_walk_is_deterministic(g1_sim):
+    a = walk_humanoid("g1", steps=3, sim=g1_sim)
+    b = walk_humanoid("g1", steps=3, sim=g1_sim)
+    assert a.stop == b.stop == "completed"
+    np.testing.assert_array_equal(a.final_qpos, b.final_qpos)
+    assert a.steps.equals(b.steps)
+
+
+def test_wrong_lateral_placement_falls(g1_sim):
+    """The fall detector works and the lateral placement law is what balances: reversing its
+    capture-point gain makes G1 fall, and the run says so."""
+    r = walk_humanoid("g1", steps=STEPS, params=HumanoidGaitParams(k_lateral=-1.0), sim=g1_sim)
+    assert r.fell and r.stop.startswith("fall:"), r.stop
+    assert len(r.steps) < STEPS
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_leg_ik_against_mujoco_kinematics(g1_sim, side):
+    """Pinocchio's IK solution, put into MuJoCo's model, places MuJoCo's ankle body at the goal
+    (pelvis frame): an independent forward kinematics (the URDF read by MuJoCo)."""
+    ik = LegIK("g1", iterations=50)
+    sgn = 1.0 if side == "left" else -1.0
+    p_goal = np.array([0.08, sgn * 0.13, -0.58])
+    c, s_ = math.cos(0.1), math.sin(0.1)
+    R_goal = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+    q_leg = ik.solve(side, p_goal, R_goal, q_leg=np.array([-0.2, 0, 0, 0.4, -0.2, 0]))
+    m = g1_sim.model
+    d = mujoco.MjData(m)
+    for j, v in zip(LEG_JOINTS, q_leg, strict=True):
+        d.qpos[m.jnt_qposadr[m.joint(f"{side}_{j}_joint").id]] = v
+    mujoco.mj_kinematics(m, d)
+    b, f = g1_sim.base_id, g1_sim.body_id(g1_sim.foot_bodies[side])
+    R_b = d.xmat[b].reshape(3, 3)
+    p = R_b.T @ (d.xpos[f] - d.xpos[b])
+    R = R_b.T @ d.xmat[f].reshape(3, 3)
+    # IK converged to 1e-9 m; MuJoCo and pinocchio read the same URDF: agreement to ~1e-12
+    np.testing.assert_allclose(p, p_goal, atol=1e-7)
+    np.testing.assert_allclose(R, R_goal, atol=1e-7)
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(ValueError, match="valid"):
+        walk_humanoid("talos", steps=2)
+    with pytest.raises(ValueError, match="steps"):
+        walk_humanoid("g1", steps=0)
+    with pytest.raises(ValueError, match="unknown gait parameter"):
+        HumanoidGaitParams().replace(speed=1.0)
