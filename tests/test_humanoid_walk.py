@@ -10,6 +10,7 @@ import math
 
 import mujoco
 import numpy as np
+import pandas as pd
 import pytest
 
 from mujoco_models.humanoid_gait import LEG_JOINTS, SIDES, HumanoidGaitParams, LegIK
@@ -99,3 +100,17 @@ def test_bad_inputs_raise():
         walk_humanoid("g1", steps=0)
     with pytest.raises(ValueError, match="unknown gait parameter"):
         HumanoidGaitParams().replace(speed=1.0)
+
+
+def test_testbed_walk_robot_g1_writes_its_step_table(tmp_path, capsys):
+    import json
+
+    from validation.cli import main
+
+    rc = main(
+        ["walk", "--robot", "g1", "--steps", "2", "--warmup", "2", "--out", str(tmp_path), "--json"]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["stop"] == "completed" and out["steps"] == 4
+    table = pd.read_csv(tmp_path / "walk_g1_steps.csv")
+    assert len(table) == 4 and set(table["stance_foot"]) == {"left", "right"}

@@ -17,6 +17,13 @@ def register(sub) -> None:
         "figures, rendered strip).",
     )
     p.add_argument(
+        "--robot",
+        choices=("biped", "g1"),
+        default="biped",
+        help="the parametric biped (default; with the reduced-model comparison) or Unitree G1 "
+        "(mujoco_models/humanoid_gait.py: the MuJoCo gait and its step table)",
+    )
+    p.add_argument(
         "--steps",
         type=int,
         default=20,
@@ -144,6 +151,8 @@ def run(args) -> int:
         raise ValueError(f"--leg-share must lie strictly between 0 and 1, got {args.leg_share}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.robot != "biped":
+        return _walk_humanoid(args, out)
     design, params, push = _design_and_command(args)
     if args.study:
         sec = walking_section(out, steps=args.steps, warmup=args.warmup, progress=print)
@@ -217,4 +226,20 @@ def run(args) -> int:
         print(
             f"  tables: {out}/walk_*.csv; wall {run_.wall_s:.1f} s for {run_.t_end:.1f} s simulated"
         )
+    return 1 if run_.fell else 0
+
+
+def _walk_humanoid(args, out: Path) -> int:
+    """``--robot g1``: the MuJoCo walk of a humanoid; its step table and gait summary."""
+    from mujoco_models.humanoid_walk import walk_humanoid
+
+    run_ = walk_humanoid(args.robot, steps=args.warmup + args.steps)
+    run_.steps.to_csv(out / f"walk_{args.robot}_steps.csv", index=False)
+    summ = {"robot": args.robot, "stop": run_.stop, "t_stop_s": run_.t_stop_s, **run_.summary()}
+    if args.json:
+        print(json.dumps(summ, indent=2, default=float))
+    else:
+        for k, v in summ.items():
+            print(f"{k:28s} {v:.6g}" if isinstance(v, float) else f"{k:28s} {v}")
+        print(f"step table: {out / f'walk_{args.robot}_steps.csv'}")
     return 1 if run_.fell else 0
