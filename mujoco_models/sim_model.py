@@ -260,9 +260,13 @@ def set_inertial(body: mujoco.MjsBody, rb: RigidBody) -> None:
     body.fullinertia = [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]]
 
 
-def compile_spec(spec: mujoco.MjSpec, what: str) -> mujoco.MjModel:
-    """Compile, turning MuJoCo's compiler error into a ValueError that names the model."""
-    spec.option.gravity = [0.0, 0.0, -GRAVITY]
+def compile_spec(spec: mujoco.MjSpec, what: str, *, gravity: float = GRAVITY) -> mujoco.MjModel:
+    """Compile with gravity ``gravity`` (m/s^2, along -z; default the paper's 9.81), turning
+    MuJoCo's compiler error into a ValueError that names the model."""
+    g = float(gravity)
+    if not (np.isfinite(g) and g >= 0):
+        raise ValueError(f"gravity of {what} must be a finite number >= 0 (m/s^2), got {gravity}")
+    spec.option.gravity = [0.0, 0.0, -g]
     try:
         return spec.compile()
     except Exception as exc:  # mujoco raises a plain ValueError/Exception with its own text

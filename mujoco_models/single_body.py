@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from reduced_model.body import RigidBody
+from reduced_model.body import GRAVITY, RigidBody
 from reduced_model.inertia import decompose_inertia, equivalent_ellipsoid
 from reduced_model.spatial import matrix_to_quat
 
@@ -37,13 +37,15 @@ def build_single_body(
     feet: Sequence[str] | None = None,
     profile: str | ContactProfile = "near_rigid",
     name: str | None = None,
+    gravity: float = GRAVITY,
 ) -> SimModel:
     """MuJoCo model of one rigid body with its ellipsoidal feet.
 
     ``stance`` names the foot expected to touch first (it must exist); ``feet`` selects the feet
     that get geoms and floor contacts (default: all of the body's feet). Foot geoms are named
     ``{foot}_foot``. The body starts at the reference pose of the spec (origin at the world
-    origin); set the state with :func:`mujoco_models.state.set_base_state`.
+    origin); set the state with :func:`mujoco_models.state.set_base_state`. ``gravity`` (m/s^2,
+    along -z) is the same ``g`` the reduced model is run with (a rolling case's ``run.gravity``).
     """
     if not isinstance(body, RigidBody):
         raise ValueError(f"build_single_body needs a RigidBody, got {type(body).__name__}")
@@ -107,7 +109,7 @@ def build_single_body(
             group=1,
         )
     apply_profile(spec, prof, "floor", geoms.values())
-    model = compile_spec(spec, f"the single-body model of {body.name!r}")
+    model = compile_spec(spec, f"the single-body model of {body.name!r}", gravity=gravity)
     return SimModel(
         name=spec.modelname,
         spec=spec,

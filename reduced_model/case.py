@@ -38,6 +38,7 @@ in the stance sole frame) or ``part = "whole"`` (the whole robot, in the stance 
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +58,14 @@ __all__ = [
     "load_rolling_case",
     "FieldReader",
     "VALIDATION_SECTIONS",
+    "RunBudgetExceeded",
+    "check_sample_budget",
+    "check_step_budget",
+    "budgeted_rolling",
+    "MEMORY_BUDGET_BYTES",
+    "BYTES_PER_SAMPLE",
+    "RHS_BUDGET",
+    "STEP_BUDGET",
 ]
 
 #: Top-level tables that the validation layer owns; a rolling-only reader keeps them in
@@ -64,8 +73,105 @@ __all__ = [
 VALIDATION_SECTIONS = ("validation", "mujoco", "tolerances")
 
 
+#: Masses a case may give (kg): from a gram to ten tonnes. Outside it the terms of Theorem 1 span
+#: more than double precision resolves next to the foot's geometry (1e300 kg: a singular
+#: ``X^T I X``).
+MASS_RANGE_KG = (1e-3, 1e4)
+
+
 class CaseError(ValueError):
     """A case file is malformed: the message names the file and the field."""
+
+
+class RunBudgetExceeded(RuntimeError):
+    """A run needed more right-hand-side evaluations than its budget (:data:`RHS_BUDGET`)."""
+
+
+def _env_number(name: str, default: float) -> float:
+    v = os.environ.get(name)
+    if v is None:
+        return default
+    try:
+        x = float(v)
+    except ValueError:
+        raise ValueError(f"environment variable {name} must be a number, got {v!r}") from None
+    if not x > 0:
+        raise ValueError(f"environment variable {name} must be > 0, got {v!r}")
+    return x
+
+
+#: Memory a run's samples may take (bytes): 1 GiB, or ``TESTBED_MEMORY_BUDGET_MB``.
+MEMORY_BUDGET_BYTES = int(_env_number("TESTBED_MEMORY_BUDGET_MB", 1024) * 2**20)
+#: Memory one sample takes, an upper estimate (bytes): the reduced state (12 floats), Theorem 1's
+#: terms at the samples (~150 floats), the 33-column table, and MuJoCo's row of ~40 Python floats
+#: in a dict (~2 KB); measured peaks are below it.
+BYTES_PER_SAMPLE = 4096
+#: Right-hand-side evaluations (with event evaluations) of one reduced-model run: ~40 s at ~200 us
+#: each. A bundled roll takes ~500 per second simulated; a near-flat foot (a semi-axis of 1e-7 m)
+#: makes the problem so stiff that DOP853's step shrinks without bound.
+RHS_BUDGET = int(_env_number("TESTBED_RHS_BUDGET", 200_000))
+#: MuJoCo steps of one run (~3 min of RK4 with sampling): ``TESTBED_STEP_BUDGET`` overrides.
+STEP_BUDGET = int(_env_number("TESTBED_STEP_BUDGET", 10_000_000))
+
+
+def check_sample_budget(n_samples: float, what: str) -> None:
+    """Refuse up front a run whose ``n_samples`` would take more than :data:`MEMORY_BUDGET_BYTES`.
+
+    Raises:
+        ValueError: naming ``what``, the number of samples, the memory and the budget.
+    """
+    need = float(n_samples) * BYTES_PER_SAMPLE
+    if not need <= MEMORY_BUDGET_BYTES:
+        raise ValueError(
+            f"{what}: {float(n_samples):.4g} samples would take ~{need / 2**30:.3g} GiB "
+            f"({BYTES_PER_SAMPLE} B each), over the memory budget of "
+            f"{MEMORY_BUDGET_BYTES / 2**30:.3g} GiB (at most "
+            f"{MEMORY_BUDGET_BYTES // BYTES_PER_SAMPLE} samples; TESTBED_MEMORY_BUDGET_MB raises it)"
+        )
+
+
+def check_step_budget(n_steps: float, what: str) -> None:
+    """Refuse up front a MuJoCo run of more than :data:`STEP_BUDGET` steps."""
+    if not float(n_steps) <= STEP_BUDGET:
+        raise ValueError(
+            f"{what}: {float(n_steps):.4g} steps, over the step budget of {STEP_BUDGET} "
+            f"(TESTBED_STEP_BUDGET raises it)"
+        )
+
+
+def budgeted_rolling(body, stance, y0, *, rhs_budget: int | None = None, **kw) -> RollingResult:
+    """:func:`reduced_model.rolling.simulate_rolling` within ``rhs_budget`` evaluations of
+    Theorem 1 (default :data:`RHS_BUDGET`).
+
+    The budget is counted through ``applied_wrench`` (a zero wrench unless ``kw`` gives one):
+    ``W + 0`` is exact, so the run is the same run.
+
+    Raises:
+        RunBudgetExceeded: with the simulated time reached and the budget (stop reason
+            ``rhs_budget``).
+    """
+    budget = RHS_BUDGET if rhs_budget is None else int(rhs_budget)
+    user = kw.pop("applied_wrench", None)
+    # The samples are evaluated through the same hook after the integration: not counted.
+    dt = kw.get("sample_dt", 0.01)
+    # (without sample_dt the samples are the solver steps: at most one per 12 evaluations)
+    n_samples = budget // 12 + 2 if dt is None else int(kw.get("duration", 1.0) / dt) + 2
+    limit = budget + n_samples
+    seen = {"n": 0, "t": 0.0}
+    zero = np.zeros(6)
+
+    def counted(t, y):
+        seen["n"] += 1
+        seen["t"] = max(seen["t"], float(t))
+        if seen["n"] > limit:
+            raise RunBudgetExceeded(
+                f"reduced-model roll stopped (rhs_budget): {budget} evaluations of Theorem 1 "
+                f"reached at t = {seen['t']:.6g} s of {kw.get('duration', 1.0):g} s; the problem "
+                f"is too stiff (a near-flat or very small foot?) - TESTBED_RHS_BUDGET raises it"
+            )
+        return zero if user is None else user(t, y)
+
+    return simulate_rolling(body, stance, y0, applied_wrench=counted, **kw)
 
 
 class FieldReader:
@@ -76,6 +182,8 @@ class FieldReader:
             raise CaseError(f"{source}: [{path}] must be a table, got {type(table).__name__}")
         self.table, self.path, self.source = table, path, source
         self.used: set[str] = set()
+        #: every key asked for, present or not: the table's schema, listed in errors
+        self.known: set[str] = set()
 
     def _name(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
@@ -87,6 +195,7 @@ class FieldReader:
         return key in self.table
 
     def raw(self, key: str, default: Any = ..., *, required: bool = True):
+        self.known.add(key)
         if key in self.table:
             self.used.add(key)
             return self.table[key]
@@ -155,6 +264,32 @@ class FieldReader:
             raise self.error(key, f"has non-finite entries: {a.tolist()}")
         return a
 
+    def quaternion(self, key: str, default: Any = ..., *, tol: float = 1e-3) -> np.ndarray | None:
+        """A unit quaternion ``(w, x, y, z)``: ``| |q| - 1 | <= tol`` (1e-3 allows a quaternion
+        written to 4 digits; a scaled one is a mistake, not a rotation)."""
+        q = self.array(key, (4,), default)
+        if q is None:
+            return None
+        n = float(np.linalg.norm(q))
+        if not abs(n - 1.0) <= tol:
+            raise self.error(
+                key,
+                f"must be a unit quaternion (w, x, y, z) with |q| = 1 within {tol:g}, "
+                f"got {q.tolist()} with |q| = {n:.6g}",
+            )
+        return q
+
+    def bounded(self, key: str, default: Any, lo: float, hi: float, *, lo_open=True, what=""):
+        """A number in ``(lo, hi]`` (``[lo, hi]`` when ``lo_open`` is False)."""
+        v = self.number(key, default)
+        if v is None:
+            return None
+        ok = (v > lo if lo_open else v >= lo) and v <= hi
+        if not ok:
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise self.error(key, f"must be in {rng}{what}, got {v:g}")
+        return v
+
     def sub(self, key: str, *, required: bool = True) -> FieldReader | None:
         v = self.raw(key, required=required)
         if v is None:
@@ -167,7 +302,7 @@ class FieldReader:
             where = f"[{self.path}]" if self.path else "the top level"
             raise CaseError(
                 f"{self.source}: unknown field(s) {unknown} in {where}; "
-                f"known here: {sorted(self.used)}"
+                f"known here: {sorted(self.known | self.used)}"
             )
 
     def wrap(self, key: str, fn):
@@ -184,11 +319,20 @@ def load_toml(path: str | Path) -> dict:
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"case file {p} does not exist")
+    if p.is_dir():
+        raise CaseError(f"{p} is a directory; expected a TOML case file")
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{p}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise CaseError(
+            f"{p}: not UTF-8 text (byte {exc.object[exc.start : exc.start + 1]!r} at offset "
+            f"{exc.start}); a case file is TOML, which is UTF-8"
+        ) from None
+    except OSError as exc:
+        raise CaseError(f"{p}: cannot be read: {exc.strerror or exc}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,7 +383,7 @@ class RollingCase:
             stop_on_strike=self.stop_on_strike,
         )
         kw.update(overrides)
-        return simulate_rolling(self.body, self.stance, self.initial_state(), **kw)
+        return budgeted_rolling(self.body, self.stance, self.initial_state(), **kw)
 
 
 def _parse_body(r: FieldReader, feet: dict, stance: str) -> tuple[RigidBody, str]:
@@ -269,6 +413,12 @@ def _parse_body(r: FieldReader, feet: dict, stance: str) -> tuple[RigidBody, str
         r.finish()
         return RigidBody(d.mass, d.com, d.J_com, feet, name), src
     mass = r.number("mass", positive=True)
+    if not MASS_RANGE_KG[0] <= mass <= MASS_RANGE_KG[1]:
+        raise r.error(
+            "mass",
+            f"must be in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}] kg (a body a "
+            f"foot can carry, within double precision of Theorem 1), got {mass:g}",
+        )
     com = r.array("com", (3,))
     J = r.array("inertia", (3, 3))
     r.finish()
@@ -279,8 +429,8 @@ def _parse_body(r: FieldReader, feet: dict, stance: str) -> tuple[RigidBody, str
 def _parse_foot(r: FieldReader, name: str) -> EllipsoidFoot:
     semi = r.array("semi_axes", (3,))
     center = r.array("center", (3,), np.zeros(3))
-    orient = r.array("orientation", (4,), np.array([1.0, 0.0, 0.0, 0.0]))
-    tilt = r.number("max_tilt_deg", 75.0, positive=True)
+    orient = r.quaternion("orientation", np.array([1.0, 0.0, 0.0, 0.0]))
+    tilt = r.bounded("max_tilt_deg", 75.0, 0.0, 90.0, what=" deg (tilt of the usable surface)")
     r.finish()
     return r.wrap("semi_axes", lambda: EllipsoidFoot(semi, center, orient, tilt, name))
 
@@ -306,6 +456,7 @@ def parse_rolling_case(
     orientation = init.array("orientation", (4,))
     if np.linalg.norm(orientation) < 1e-9:
         raise init.error("orientation", "must be a non-zero quaternion (w, x, y, z)")
+    orientation = init.quaternion("orientation")
     w = init.array("angular_velocity", (3,))
     contact = position = None
     if init.has("position"):
@@ -321,13 +472,28 @@ def parse_rolling_case(
     kw = dict(
         duration=run.number("duration", 1.0, positive=True),
         sample_dt=run.number("sample_dt", 0.01, positive=True),
-        rtol=run.number("rtol", 1e-10, positive=True),
-        atol=run.number("atol", 1e-12, positive=True),
-        gravity=run.number("gravity", GRAVITY, nonnegative=True),
-        max_lean_deg=run.number("max_lean_deg", 60.0, positive=True),
+        rtol=run.bounded(
+            "rtol",
+            1e-10,
+            1e-13,
+            1e-3,
+            lo_open=False,
+            what=" (DOP853's relative tolerance; below 1e-13 is under round-off)",
+        ),
+        atol=run.bounded("atol", 1e-12, 0.0, 1e-3, what=" (absolute tolerance, state units)"),
+        gravity=run.bounded("gravity", GRAVITY, 0.0, 100.0, lo_open=False, what=" m/s^2"),
+        max_lean_deg=run.bounded("max_lean_deg", 60.0, 0.0, 90.0, what=" deg from the vertical"),
         friction=run.number("friction", None, positive=True),
         stop_on_strike=run.boolean("stop_on_strike", True),
     )
+    n_samples = kw["duration"] / kw["sample_dt"] + 1
+    try:
+        check_sample_budget(
+            n_samples,
+            f"run.duration = {kw['duration']:g} s every run.sample_dt = {kw['sample_dt']:g} s",
+        )
+    except ValueError as exc:
+        raise CaseError(f"{source}: {exc}") from None
     run.finish()
     extra = {}
     for sec in extra_sections:
@@ -349,9 +515,52 @@ def parse_rolling_case(
         **kw,
     )
     # Build the initial state now so that a penetrating / floating / spinning start is reported
-    # as a case error naming the [initial] table.
-    init.wrap("orientation", case.initial_state)
+    # as a case error naming the field of [initial] (or [run]) it comes from.
+    try:
+        case.initial_state()
+    except ValueError as exc:
+        key = _initial_field(str(exc), position is not None and contact is None)
+        raise init.error(key, f"is invalid: {exc}") from None
+    _check_initial_conditions(case, source)
     return case
+
+
+#: A stop condition the initial state already violates -> the field that sets it.
+_CONDITION_FIELD = {
+    "friction_cone_exceeded": "run.friction",
+    "tip_over": "run.max_lean_deg",
+    "lift_off": "initial.angular_velocity",
+    "left_usable_surface": "initial.orientation",
+    "foot_strike": "initial.orientation",
+}
+
+
+def _check_initial_conditions(case: RollingCase, source: str) -> None:
+    """A start that already violates a stop condition of the run (friction cone, lean, lift-off,
+    usable surface, another foot on the floor) is a case error naming the field that sets it,
+    found by one step of the integrator (no trajectory)."""
+    try:
+        case.run(duration=1e-9, sample_dt=None)
+    except ValueError as exc:
+        msg = str(exc)
+        for cond, fld in _CONDITION_FIELD.items():
+            if f"condition '{cond}" in msg:
+                raise CaseError(f"{source}: field '{fld}' is invalid: {msg}") from None
+        raise CaseError(f"{source}: the run cannot start: {msg}") from None
+
+
+def _initial_field(msg: str, by_position: bool) -> str:
+    """The field of ``[initial]`` that an :func:`~reduced_model.rolling.initial_state` error is
+    about (``w_z`` with ``run.spin = 'no_spin'``: the angular velocity)."""
+    if "w_z" in msg or "angular_velocity" in msg:
+        return "angular_velocity"
+    if "initial contact" in msg:
+        return "contact"
+    if "initial position" in msg or "exactly one of" in msg:
+        return "position" if by_position else "contact"
+    if "below the floor" in msg:
+        return "position" if by_position else "orientation"
+    return "orientation"
 
 
 def load_rolling_case(path: str | Path) -> RollingCase:

@@ -95,3 +95,32 @@ def test_cli_roll(tmp_path, capsys):
     np.testing.assert_allclose(tab["contact_floor_x_m"].iloc[-1], s["final_contact_floor_m"][0])
     assert main(["roll", "no_such_case"]) == 2
     assert "bundled cases" in capsys.readouterr().err
+
+
+def test_the_rhs_budget_does_not_change_the_run():
+    """RollingCase.run counts Theorem 1's evaluations through a zero applied wrench: ``W + 0``
+    is exact, so the run is bit-for-bit the unbudgeted one."""
+    from reduced_model.rolling import simulate_rolling
+
+    case = load_rolling_case(HEEL)
+    a = case.run()
+    b = simulate_rolling(
+        case.body,
+        case.stance,
+        case.initial_state(),
+        spin=case.spin,
+        duration=case.duration,
+        sample_dt=case.sample_dt,
+        rtol=case.rtol,
+        atol=case.atol,
+        g=case.gravity,
+    )
+    assert a.table.equals(b.table)
+    assert a.n_rhs == b.n_rhs
+
+
+def test_a_case_error_lists_the_whole_table_schema():
+    d = _data()
+    d["run"]["gravty"] = 9.81
+    with pytest.raises(CaseError, match=r"unknown field\(s\) \['gravty'\].*'gravity'"):
+        parse_rolling_case(d, "bad.toml")

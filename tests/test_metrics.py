@@ -69,3 +69,28 @@ def test_align_in_time_refuses_to_extrapolate():
     np.testing.assert_allclose(out[:, 0], [0.25, 0.5])
     with pytest.raises(ValueError, match="cannot align"):
         align_in_time([0.0, 1.5], t, v)
+
+
+def test_align_in_time_tolerates_clock_round_off_relative_to_the_span():
+    """MuJoCo's data.time after 30000 additions of 5e-4 s ends ~1e-11 s past 15 s: aligned (the end
+    value used), where the old absolute 1e-12 s refused it; a real overshoot is still refused."""
+    from validation.metrics import TIME_RTOL
+
+    t_other = np.linspace(0.0, 15.0, 1501)
+    v = np.column_stack([t_other, np.sin(t_other)])
+    t_mj = np.cumsum(np.full(30000, 5e-4))[19::20]  # accumulated like data.time
+    t_mj = np.concatenate([[0.0], t_mj])
+    assert t_mj[-1] != 15.0 and abs(t_mj[-1] - 15.0) < 1e-10
+    out = align_in_time(t_mj, t_other, v)
+    np.testing.assert_allclose(out[:, 0], np.clip(t_mj, 0, 15.0), atol=1e-12)
+    with pytest.raises(ValueError, match="relative time tolerance"):
+        align_in_time([0.0, 15.0 * (1 + 10 * TIME_RTOL)], t_other, v)
+
+
+def test_common_span_keeps_the_samples_both_runs_cover():
+    from validation.metrics import common_span
+
+    t_a = np.linspace(0.0, 1.0, 11)
+    mask = common_span(t_a, np.linspace(0.0, 0.55, 7))
+    assert mask.tolist() == [True] * 6 + [False] * 5
+    assert common_span(t_a, t_a + 1e-13).all()

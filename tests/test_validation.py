@@ -283,3 +283,290 @@ def test_kinds_and_their_figures_do_not_use_pyplot():
         "assert 'matplotlib.pyplot' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# one case, one physics: every [run] field reaches both models (issue 14, item 1)
+# ----------------------------------------------------------------------------------------------
+
+
+def _run_fields() -> list[str]:
+    """The ``[run]`` schema, read from the parser itself: an unknown key lists the known ones."""
+    import re
+
+    d = _data("heel_to_toe")
+    d["run"]["not_a_field"] = 1
+    with pytest.raises(CaseError) as err:
+        parse_validation_case(d, "walk.toml")
+    known = re.search(r"known here: \[(.*)\]", str(err.value)).group(1)
+    return sorted(k.strip().strip("'") for k in known.split(","))
+
+
+def _with_left_foot(d):
+    # a small second foot ahead of the stance foot: it reaches the floor at t = 0.246 s
+    d["feet"]["left"] = {"semi_axes": [0.05, 0.05, 0.025], "center": [0.2, 0.0, 0.025]}
+
+
+def _no_wz(d):
+    d["initial"]["angular_velocity"][2] = 0.0
+
+
+#: field -> (edit of the baseline, edit of the perturbed case); both start from heel_to_toe.
+RUN_PERTURBATIONS = {
+    "spin": (
+        _no_wz,
+        lambda d: (
+            _no_wz(d),
+            d["run"].update(spin="no_spin"),
+            d["mujoco"].update(profile="no_spin"),
+        ),
+    ),
+    "duration": (None, lambda d: d["run"].update(duration=0.3)),
+    "sample_dt": (None, lambda d: d["run"].update(sample_dt=0.002)),
+    "rtol": (None, lambda d: d["run"].update(rtol=1e-5)),
+    "atol": (None, lambda d: d["run"].update(atol=1e-5)),
+    "gravity": (None, lambda d: d["run"].update(gravity=3.0)),
+    "max_lean_deg": (None, lambda d: d["run"].update(max_lean_deg=5.5)),
+    "friction": (None, lambda d: d["run"].update(friction=0.07)),
+    "stop_on_strike": (
+        _with_left_foot,
+        lambda d: (_with_left_foot(d), d["run"].update(stop_on_strike=False)),
+    ),
+}
+
+
+def _roll_comparison(data, monkeypatch):
+    """Run the ``roll`` kind on ``data``; return its section and the comparison it made."""
+    import validation.kinds._common as common
+
+    seen = {}
+    real = common.compare_roll
+
+    def spy(*a, **kw):
+        seen["cmp"] = real(*a, **kw)
+        return seen["cmp"]
+
+    monkeypatch.setattr(common, "compare_roll", spy)
+    sec = run_case(parse_validation_case(data, "walk.toml"))
+    return sec, seen["cmp"]
+
+
+def _runs_differ(a, b, cols) -> bool:
+    if len(a) != len(b):
+        return True
+    return not np.array_equal(a[cols].to_numpy(), b[cols].to_numpy())
+
+
+def test_every_run_field_reaches_both_models(monkeypatch):
+    """Walk the ``[run]`` schema: each field, changed, changes the reduced run and MuJoCo's run
+    (rtol and atol, the reduced integrator's tolerances, have no counterpart in a fixed-step
+    MuJoCo run: they change the reduced run and leave MuJoCo's untouched)."""
+    import copy
+
+    from validation.compare import MUJOCO_SIDE
+
+    fields = _run_fields()
+    assert set(fields) == set(RUN_PERTURBATIONS) == set(MUJOCO_SIDE), fields
+    cols = ["t_s", "com_x_m", "com_y_m", "com_z_m", "w_x_rad_s", "w_y_rad_s", "w_z_rad_s"]
+    for name in fields:
+        base_edit, edit = RUN_PERTURBATIONS[name]
+        base = copy.deepcopy(_data("heel_to_toe"))
+        if base_edit is not None:
+            base_edit(base)
+        pert = copy.deepcopy(base)
+        edit(pert)
+        _, a = _roll_comparison(base, monkeypatch)
+        _, b = _roll_comparison(pert, monkeypatch)
+        assert _runs_differ(a.reduced_run.table, b.reduced_run.table, cols), name
+        mj_changed = (
+            _runs_differ(a.mujoco, b.mujoco, cols)
+            or a.span.mujoco_stop != b.span.mujoco_stop
+            or a.span.mujoco_end_s != b.span.mujoco_end_s
+        )
+        if MUJOCO_SIDE[name] is None:
+            assert not mj_changed, name
+        else:
+            assert mj_changed, name
+        if name == "gravity":
+            # the issue's example: at g = 3 both models roll to the same end point
+            assert b.metrics["trail_end_mm"] < 0.1, b.metrics
+            assert b.reduced_run.g == 3.0
+        if name == "max_lean_deg":
+            assert b.span.reduced_stop == "tip_over" and b.span.mujoco_stop == "tip_over"
+            assert abs(b.span.reduced_end_s - b.span.mujoco_end_s) < 2e-3, b.span
+        if name == "stop_on_strike":
+            assert a.span.reduced_stop == "foot_strike:left" == a.span.mujoco_stop, a.span
+            assert b.span.complete or b.span.mujoco_stop != "foot_strike:left"
+
+
+def test_a_spin_mode_the_profile_does_not_reproduce_is_refused():
+    d = _data("heel_to_toe")
+    _no_wz(d)
+    d["run"]["spin"] = "no_spin"  # with the free-spin profile near_rigid
+    with pytest.raises(CaseError, match="'run.spin' is 'no_spin' but \\[mujoco\\] profile"):
+        parse_validation_case(d, "bad.toml")
+
+
+def test_a_roll_that_leaves_the_model_reports_metrics_and_fails(monkeypatch):
+    """A validate roll stopped by its model (here: the friction cone at mu = 0.07) is compared on
+    the common span and fails with the reason, instead of a traceback without metrics."""
+    d = _data("heel_to_toe")
+    d["run"]["friction"] = 0.07
+    sec, cmp = _roll_comparison(d, monkeypatch)
+    assert cmp.span.reduced_stop == "friction_cone_exceeded"
+    assert sec.summary["metrics"]["trail_max_mm"] >= 0
+    span = [c for c in sec.checks if c.name.endswith("compared_span_s")]
+    assert span and not span[0].passed
+    assert "did not both reach" in sec.text
+
+
+# ----------------------------------------------------------------------------------------------
+# long runs (item 2)
+# ----------------------------------------------------------------------------------------------
+
+
+def test_a_15_s_validation_roll_passes():
+    """A 15 s rocking roll, sampled every 10 ms: the heel_to_toe body made symmetric (CoM on the
+    axis, diagonal inertia) on a foot 0.6 x 0.6 x 0.1 m (radii of curvature 1.8 m, above the CoM
+    at 0.45 m, so it rocks without falling), pitched 10 deg back at 0.3 rad/s. MuJoCo's
+    accumulated data.time ends 6.8e-12 s past 15 s: beyond the old absolute 1e-12 s tolerance.
+    Measured: trail 8.9 mm over 11.7 m of trail (a phase drift of MuJoCo's soft contact), CoM
+    2.2 mm, orientation 4.9 mrad."""
+    d = _data("heel_to_toe")
+    d["name"] = "long_rock"
+    d["body"].update(com=[0.0, 0.0, 0.45], inertia=[[1.6, 0, 0], [0, 1.45, 0], [0, 0, 0.35]])
+    d["feet"]["right"].update(semi_axes=[0.3, 0.3, 0.05], center=[0.0, 0.0, 0.05])
+    d["initial"].update(orientation=[0.9961947, 0.0, -0.0871557, 0.0], angular_velocity=[0, 0.3, 0])
+    d["run"].update(duration=15.0, sample_dt=0.01)
+    d["tolerances"] = {
+        "trail_max_mm": {"min": 2.0, "max": 20.0},
+        "com_max_mm": {"min": 0.5, "max": 5.0},
+        "orientation_max_mrad": {"min": 1.0, "max": 10.0},
+    }
+    sec = run_case(parse_validation_case(d, "long_rock.toml"))
+    span = sec.summary["span"]
+    assert span["reduced_stop"] == span["mujoco_stop"] == "duration", span
+    assert span["compared_s"] == pytest.approx(15.0, rel=1e-9)
+    assert abs(span["mujoco_end_s"] - 15.0) > 1e-12  # the clock round-off
+    failed = [(c.name, c.value) for c in sec.checks if not c.passed]
+    assert not failed, (failed, sec.summary["metrics"])
+    assert sec.summary["metrics"]["trail_length_ref_mm"] > 5e3
+
+
+# ----------------------------------------------------------------------------------------------
+# checks that can fail (item 6)
+# ----------------------------------------------------------------------------------------------
+
+
+def test_harness_comparing_mujoco_com_with_itself_fails(monkeypatch):
+    """A broken comparison that collapses to zero (MuJoCo's CoM against itself) fails the
+    two-sided bound on com_max_mm."""
+    import validation.compare as compare
+
+    real = compare._roll_errors
+
+    def self_compare(red, mt, stance):
+        red = red.copy()
+        for c in ("com_x_m", "com_y_m", "com_z_m"):
+            red[c] = mt[c].to_numpy()
+        return real(red, mt, stance)
+
+    monkeypatch.setattr(compare, "_roll_errors", self_compare)
+    sec = run_case(load_validation_case("heel_to_toe"))
+    failed = {c.name.split(": ")[1] for c in sec.checks if not c.passed}
+    assert failed == {"com_max_mm"}, failed
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_comparison_errors_have_two_sided_bounds(name):
+    """Every bound of a comparison error has a floor, except where zero is the ideal value
+    (reduced energy drift, the reduced model's own objective d, round-off agreements)."""
+    one_sided_ok = {
+        "reduced_energy_drift_rel",
+        "d_reduced_m",
+        "weld_vs_single_pos_mm",
+        "weld_vs_single_rot_mrad",
+        "eq26_vs_eq27_max",
+        "measured_between_fraction",
+    }
+    case = load_validation_case(name)
+    kinds = {}
+    for b in case.bounds:
+        kinds.setdefault(b.metric, set()).add(b.kind)
+    for metric, ks in kinds.items():
+        if metric not in one_sided_ok:
+            assert ks == {"<=", ">="}, (name, metric, ks)
+    assert "eq26_vs_eq27_max" not in kinds or case.kind != "drops"
+
+
+def test_tolerance_min_above_max_is_refused():
+    d = _data("heel_to_toe")
+    d["tolerances"]["trail_max_mm"] = {"min": 1.0, "max": 0.5}
+    with pytest.raises(CaseError, match="'tolerances.trail_max_mm' has min = 1 > max = 0.5"):
+        parse_validation_case(d, "bad.toml")
+
+
+# ----------------------------------------------------------------------------------------------
+# fault isolation (item 7)
+# ----------------------------------------------------------------------------------------------
+
+
+def test_run_case_isolated_records_the_error_instead_of_raising(monkeypatch):
+    from validation.kinds import KINDS, run_case_isolated
+
+    def boom(case, fig_dir=None, progress=None):
+        raise RuntimeError("MuJoCo roll exploded")
+
+    monkeypatch.setitem(KINDS, "drops", dataclasses_replace(KINDS["drops"], runner=boom))
+    sec = run_case_isolated("drops_section5")
+    assert sec.key == "drops_section5"
+    assert "MuJoCo roll exploded" in sec.text and "RuntimeError" in sec.summary["error"]
+    assert len(sec.checks) == 1 and not sec.checks[0].passed
+    bad = run_case_isolated("no_such_case")
+    assert not bad.passed and "bundled cases" in bad.summary["error"]
+
+
+def dataclasses_replace(obj, **kw):
+    import dataclasses
+
+    return dataclasses.replace(obj, **kw)
+
+
+def test_validate_all_goes_on_after_a_failing_case(monkeypatch, capsys):
+    """``validate --all``: a case that raises is recorded with its error, the others run and
+    pass, and the exit status is non-zero at the end."""
+    import validation.cases as cases
+    from validation.kinds import KINDS
+
+    def boom(case, fig_dir=None, progress=None):
+        raise RuntimeError("drops went wrong")
+
+    cheap = {
+        n: p
+        for n, p in cases.validation_case_paths().items()
+        if n in ("drops_section5", "heel_to_toe")
+    }
+    monkeypatch.setattr(cases, "validation_case_paths", lambda: cheap)
+    monkeypatch.setitem(KINDS, "drops", dataclasses_replace(KINDS["drops"], runner=boom))
+    assert main(["validate", "--all", "--json"]) == 1
+    out = {r["case"]: r for r in json.loads(capsys.readouterr().out)}
+    assert set(out) == {"drops_section5", "heel_to_toe"}
+    assert "drops went wrong" in out["drops_section5"]["error"]
+    assert all(c["passed"] for c in out["heel_to_toe"]["checks"])
+
+
+def test_an_isolated_failure_is_shown_in_the_report_next_to_the_cases_that_ran(tmp_path):
+    """What ``testbed report`` writes when it runs cases through ``run_case_isolated``: the failing
+    case's error in its section and a failing check, the other case intact."""
+    from validation.kinds import error_section, run_case_isolated
+    from validation.report.build import write_report
+    from validation.report.provenance import provenance
+    from validation.report.section import failed_checks
+
+    bad = error_section("drops_section5", "drops", RuntimeError("MuJoCo exploded"))
+    good = run_case_isolated("locked_biped")
+    write_report([bad, good], provenance(), tmp_path, 1.0)
+    md = (tmp_path / "summary.md").read_text()
+    assert "RuntimeError: MuJoCo exploded" in md
+    assert "locked_biped: weld_vs_single_pos_mm" in md
+    assert [k for k, _ in failed_checks([bad, good])] == ["drops_section5"]

@@ -15,8 +15,8 @@ A validation case is a TOML file in ``validation/cases/`` (copy one to make your
     profile = "near_rigid"   # a contact profile of mujoco_models.profiles
     # optional overrides of the profile: timestep, time_constant, damping_ratio, integrator
 
-    [tolerances]             # metric = bound (<=), or metric = {min = x} / {max = x}
-    trail_max_mm = 0.1
+    [tolerances]             # metric = bound (<=), or metric = {min = x} / {max = x} / both
+    trail_max_mm = {min = 0.005, max = 0.1}   # a floor where zero means a broken comparison
 
 Kinds ``roll`` also carry the rolling sections ``[body]``, ``[feet]``, ``[initial]``, ``[run]`` of
 :mod:`reduced_model.case`. Every field is checked: a missing or unknown field, an unknown model or
@@ -63,6 +63,32 @@ class ValidationCase:
     bounds: tuple[Bound, ...]
     rolling: RollingCase | None = None
     raw: dict = field(default_factory=dict, repr=False)
+
+
+def check_output_dir(path: str | Path, option: str) -> Path:
+    """The folder ``path`` given by the command-line ``option`` (e.g. ``--out``), made and probed
+    with a test file before any computing, so that a run never ends in a write error.
+
+    Raises:
+        ValueError: naming the option and the path, if it is an existing file or cannot be
+            created or written (with the system's reason).
+    """
+    import tempfile
+
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(
+            f"{option} {str(p)!r} is an existing file; expected a folder to write into"
+        )
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise ValueError(
+            f"{option} {str(p)!r} cannot be written: {exc.strerror or exc}; expected a writable folder"
+        ) from None
+    return p
 
 
 def bundled_cases() -> dict[str, Path]:
@@ -204,6 +230,11 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
                 sub.finish()
                 if lo is None and hi is None:
                     raise CaseError(f"{source}: [tolerances] {key} needs min and/or max")
+                if lo is not None and hi is not None and not lo <= hi:
+                    raise CaseError(
+                        f"{source}: field 'tolerances.{key}' has min = {lo:g} > max = {hi:g}; "
+                        f"expected min <= max (a range no value can satisfy)"
+                    )
                 if lo is not None:
                     bounds.append(Bound(key, lo, ">="))
                 if hi is not None:
@@ -217,6 +248,22 @@ def parse_validation_case(data: dict, source: str, path: Path | None = None) -> 
         rolling = parse_rolling_case(rolling_data, source)
         for k in ("body", "feet", "initial", "run"):
             top.raw(k, required=False)
+        from mujoco_models.profiles import get_profile as _get_profile
+
+        prof = _get_profile(profile, **overrides)
+        if prof.reduced_spin != rolling.spin:
+            raise CaseError(
+                f"{source}: field 'run.spin' is {rolling.spin!r} but [mujoco] profile "
+                f"{prof.name!r} reproduces spin {prof.reduced_spin!r}; one case runs one physics "
+                f"in both models: choose a profile whose spin mode is {rolling.spin!r}"
+            )
+        from .compare import RollSettings, _stride, check_roll_budget
+
+        try:  # MuJoCo samples on the case's grid, within the budgets: refused before any run
+            every = _stride(RollSettings.of_case(rolling), prof.timestep)
+            check_roll_budget(rolling.duration, prof.timestep, every)
+        except ValueError as exc:
+            raise CaseError(f"{source}: {exc} (profile {prof.name!r})") from None
     top.finish()
     return ValidationCase(
         name=name,

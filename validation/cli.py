@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 # Subcommand modules, in the order ``testbed --help`` lists them.
@@ -33,13 +34,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Errors a command reports as ``testbed CMD: error: ...`` with exit status 2, no traceback:
+#: bad input (ValueError, which includes case-file errors and undecodable files), files and
+#: folders (OSError: missing, a directory, no permission), a run refused or stopped by its budget
+#: or by MuJoCo (RuntimeError), and memory. ``TESTBED_DEBUG=1`` re-raises them with the traceback.
+USER_ERRORS = (ValueError, KeyError, OSError, RuntimeError, MemoryError)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, KeyError) as exc:
-        print(f"testbed {args.command}: error: {exc}", file=sys.stderr)
+    except USER_ERRORS as exc:
+        if os.environ.get("TESTBED_DEBUG", "") not in ("", "0"):
+            raise
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+            msg = f"{exc.filename}: {exc.strerror}"
+        print(f"testbed {args.command}: error: {msg}", file=sys.stderr)
         return 2
 
 

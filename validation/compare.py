@@ -7,21 +7,30 @@ Every function returns tables (pandas, units in column names) and metric dicts; 
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from mujoco_models import state as mjs
 from mujoco_models.single_body import build_single_body
-from reduced_model.body import RigidBody
-from reduced_model.rolling import simulate_rolling
+from reduced_model.body import GRAVITY, RigidBody
 from reduced_model.spatial import homogeneous, quat_to_matrix, so3_exp
 
 from . import impacts as imp
-from .metrics import align_in_time, orientation_errors, trail_deviation
+from .metrics import align_in_time, common_span, orientation_errors, trail_deviation
 
-__all__ = ["RollComparison", "compare_roll", "drop_states", "run_drops", "impact_metrics"]
+__all__ = [
+    "RollComparison",
+    "RollSettings",
+    "RollSpan",
+    "MUJOCO_SIDE",
+    "compare_roll",
+    "drop_states",
+    "run_drops",
+    "impact_metrics",
+]
 
 #: Columns of the reduced model's table resampled onto MuJoCo's sample times.
 ROLL_COLUMNS = [
@@ -41,17 +50,96 @@ ROLL_COLUMNS = [
 ]
 
 
-class RollComparison(NamedTuple):
-    """What :func:`compare_roll` returns (a tuple: ``metrics, errors, reduced, mujoco``)."""
+@dataclass(frozen=True, kw_only=True)
+class RollSettings:
+    """The ``[run]`` settings of a rolling case (:class:`reduced_model.case.RollingCase`) as
+    both models take them. ``spin`` and ``duration`` are arguments of :func:`compare_roll`.
+
+    Where each reaches MuJoCo (:data:`MUJOCO_SIDE`): ``gravity`` is the model's gravity,
+    ``sample_dt`` its sampling stride (a whole number of MuJoCo steps), ``friction`` the sliding
+    coefficient of the foot-floor pair, ``max_lean_deg`` and ``stop_on_strike`` end MuJoCo's run at
+    the first sample past the same condition. ``rtol`` and ``atol`` are the reduced integrator's
+    error tolerances; a fixed-step MuJoCo run has none (its step is the profile's ``timestep``).
+
+    The defaults are what :func:`compare_roll` always used (samples every 1 ms, DOP853 at rtol
+    1e-11, atol 1e-13, g = 9.81, no friction-cone stop).
+    """
+
+    sample_dt: float | None = None
+    rtol: float = 1e-11
+    atol: float = 1e-13
+    gravity: float = GRAVITY
+    max_lean_deg: float = 60.0
+    friction: float | None = None
+    stop_on_strike: bool = True
+
+    @classmethod
+    def of_case(cls, rc) -> RollSettings:
+        """The settings of a :class:`~reduced_model.case.RollingCase`'s ``[run]`` table."""
+        return cls(**{f.name: getattr(rc, f.name) for f in dataclasses.fields(cls)})
+
+
+#: ``[run]`` field -> how it reaches MuJoCo's run (``None``: it has no MuJoCo counterpart).
+MUJOCO_SIDE: dict[str, str | None] = {
+    "spin": "initial state (no_spin: w_z = 0); the contact profile decides torsional friction",
+    "duration": "number of MuJoCo steps",
+    "sample_dt": "sampling stride, in MuJoCo steps",
+    "gravity": "MjModel.opt.gravity",
+    "max_lean_deg": "the run ends at the first sample leaning past it",
+    "friction": "sliding friction coefficient of the foot-floor contact pair",
+    "stop_on_strike": "the run ends at the first sample where another foot touches the floor",
+    "rtol": None,
+    "atol": None,
+}
+
+#: Sample interval (s) when the settings give none.
+DEFAULT_SAMPLE_S = 1e-3
+
+
+@dataclass(frozen=True, kw_only=True)
+class RollSpan:
+    """How far each run got: end time and stop reason of both, and the span compared."""
+
+    duration_s: float
+    reduced_end_s: float
+    reduced_stop: str
+    reduced_message: str
+    mujoco_end_s: float
+    mujoco_stop: str
+    mujoco_message: str
+
+    @property
+    def compared_s(self) -> float:
+        return min(self.reduced_end_s, self.mujoco_end_s)
+
+    @property
+    def complete(self) -> bool:
+        """Both runs reached the duration (up to the relative time tolerance)."""
+        return self.compared_s >= self.duration_s * (1 - 1e-9)
+
+    def as_dict(self) -> dict:
+        return {**dataclasses.asdict(self), "compared_s": self.compared_s}
+
+
+@dataclass(frozen=True, eq=False)
+class RollComparison:
+    """What :func:`compare_roll` returns; unpacks as ``metrics, errors, reduced, mujoco``."""
 
     metrics: dict
     #: per-sample errors: ``t_s``, ``orientation_err_mrad``, ``com_err_mm``, ``angvel_err_rad_s``,
     #: ``trail_err_mm``, ``energy_mujoco_J``, ``energy_reduced_J``
     errors: pd.DataFrame
-    #: the reduced model's :data:`ROLL_COLUMNS` at MuJoCo's sample times
+    #: the reduced model's :data:`ROLL_COLUMNS` at MuJoCo's sample times (common span)
     reduced: pd.DataFrame
-    #: MuJoCo's sample table (:func:`mujoco_models.state.sample` rows)
+    #: MuJoCo's sample table (:func:`mujoco_models.state.sample` rows, common span)
     mujoco: pd.DataFrame
+    #: end times and stop reasons of both runs
+    span: RollSpan | None = None
+    #: the reduced model's own run (:class:`reduced_model.rolling.RollingResult`)
+    reduced_run: object = None
+
+    def __iter__(self):
+        return iter((self.metrics, self.errors, self.reduced, self.mujoco))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -59,33 +147,97 @@ class RollComparison(NamedTuple):
 # ----------------------------------------------------------------------------------------------
 
 
-def _mujoco_roll(body, stance, y0, spin, duration, profile, sample_every_s):
-    """MuJoCo's roll from the rolling state ``y0``; returns its table and the sampling stride."""
-    sim = build_single_body(body, stance, profile=profile)
+def _stride(settings: RollSettings, timestep: float) -> int:
+    """MuJoCo steps per sample: ``sample_dt`` must be a whole number of steps."""
+    if settings.sample_dt is None:
+        return max(1, int(round(DEFAULT_SAMPLE_S / timestep)))
+    ratio = settings.sample_dt / timestep
+    every = int(round(ratio))
+    if every < 1 or abs(ratio - every) > 1e-6 * max(1.0, ratio):
+        raise ValueError(
+            f"run.sample_dt = {settings.sample_dt} s is not a whole number of MuJoCo steps of "
+            f"{timestep} s (ratio {ratio:.6g}); the two models are compared sample by sample"
+        )
+    return every
+
+
+def check_roll_budget(duration: float, timestep: float, every: int) -> None:
+    """Refuse, before any computing, a roll whose MuJoCo steps or samples exceed the budgets of
+    :mod:`reduced_model.case` (the reduced model's samples are checked when its case is read)."""
+    from reduced_model.case import check_sample_budget, check_step_budget
+
+    steps = duration / timestep
+    check_step_budget(steps, f"MuJoCo roll of {duration:g} s at timestep {timestep:g} s")
+    check_sample_budget(
+        steps / every + 1, f"MuJoCo roll of {duration:g} s sampled every {every * timestep:g} s"
+    )
+
+
+def _lean_deg(mt: pd.DataFrame, stance: str) -> np.ndarray:
+    """Lean (deg) of the contact-to-CoM line from the vertical, per MuJoCo sample."""
+    d = mt[["com_x_m", "com_y_m", "com_z_m"]].to_numpy().copy()
+    d[:, 0] -= mt[f"{stance}_contact_floor_x_m"].to_numpy()
+    d[:, 1] -= mt[f"{stance}_contact_floor_y_m"].to_numpy()
+    c = np.clip(d[:, 2] / np.linalg.norm(d, axis=1), -1.0, 1.0)
+    return np.degrees(np.arccos(c))
+
+
+def _cut_mujoco(mt, sim, stance, settings, reason, message):
+    """MuJoCo's table up to the first sample past the case's ``max_lean_deg`` or, with
+    ``stop_on_strike``, the first sample where another foot touches the floor."""
+    cuts = []
+    lean = _lean_deg(mt, stance)
+    bad = np.flatnonzero(np.nan_to_num(lean, nan=0.0) > settings.max_lean_deg)
+    if len(bad):
+        cuts.append((int(bad[0]), "tip_over", f"leaned past {settings.max_lean_deg} deg"))
+    if settings.stop_on_strike:
+        for foot in sim.feet:
+            if foot == stance:
+                continue
+            hit = np.flatnonzero(np.isfinite(mt[f"{foot}_penetration_m"].to_numpy()))
+            if len(hit):
+                cuts.append((int(hit[0]), f"foot_strike:{foot}", f"foot {foot!r} touched"))
+    if not cuts:
+        return mt, reason, message
+    i, why, what = min(cuts)
+    t = float(mt["t_s"].iloc[i])
+    return mt.iloc[: i + 1].reset_index(drop=True), why, f"{what} at t = {t:.6f} s"
+
+
+def _mujoco_roll(body, stance, y0, spin, duration, profile, settings: RollSettings):
+    """MuJoCo's roll from the rolling state ``y0`` with the case's settings; returns its table,
+    stop reason and message."""
+    prof = profile
+    if settings.friction is not None:
+        prof = profile.with_overrides(friction=(settings.friction, *profile.friction[1:]))
+    every = _stride(settings, prof.timestep)
+    check_roll_budget(duration, prof.timestep, every)
+    sim = build_single_body(body, stance, profile=prof, gravity=settings.gravity)
     d = sim.make_data()
     mjs.set_state_from_rolling(sim, d, y0, stance, spin)
-    every = max(1, int(round(sample_every_s / profile.timestep)))
     run = mjs.simulate(sim, d, duration, sample_every=every, require_contact=stance)
-    if not run.completed:
-        raise RuntimeError(f"MuJoCo roll stopped early: {run.message}")
-    return run.table, every
+    return _cut_mujoco(run.table, sim, stance, settings, run.stop_reason, run.message)
 
 
-def _reduced_roll(body, stance, y0, spin, duration, sample_dt, rtol):
-    """The reduced model's roll (Theorem 1); an early stop is an error."""
-    ref = simulate_rolling(
+def _reduced_roll(body, stance, y0, spin, duration, sample_dt, settings: RollSettings):
+    """The reduced model's roll (Theorem 1) with the case's settings, within the right-hand-side
+    budget of :func:`reduced_model.case.budgeted_rolling`."""
+    from reduced_model.case import budgeted_rolling
+
+    return budgeted_rolling(
         body,
         stance,
         y0,
         spin=spin,
         duration=duration,
         sample_dt=sample_dt,
-        rtol=rtol,
-        atol=rtol * 1e-2,
+        rtol=settings.rtol,
+        atol=settings.atol,
+        g=settings.gravity,
+        max_lean_deg=settings.max_lean_deg,
+        friction=settings.friction,
+        stop_on_strike=settings.stop_on_strike,
     )
-    if ref.stop_reason != "duration":
-        raise RuntimeError(f"reduced-model roll stopped early: {ref.message}")
-    return ref
 
 
 def _resample(t: np.ndarray, table: pd.DataFrame) -> pd.DataFrame:
@@ -141,20 +293,52 @@ def compare_roll(
     spin: str,
     duration: float,
     profile,
-    rtol: float = 1e-11,
-    sample_every_s: float = 1e-3,
+    settings: RollSettings | None = None,
+    rtol: float | None = None,
+    sample_every_s: float | None = None,
 ) -> RollComparison:
-    """Reduced model (Theorem 1) and MuJoCo from the same rolling state.
+    """Reduced model (Theorem 1) and MuJoCo from the same rolling state, with the same ``[run]``
+    settings (:class:`RollSettings`; default: :class:`RollSettings()`).
+
+    A run that stops before ``duration`` (the model's assumptions end: lift-off, tip-over, a
+    strike; MuJoCo's contact lost) is not an error: both are compared on the common span, and
+    ``span`` says where each stopped and why.
+
+    ``rtol`` (with ``atol = rtol / 100``) and ``sample_every_s`` (rounded to whole MuJoCo steps)
+    override ``settings`` (the convergence study's keywords).
 
     Returns:
-        ``(metrics, errors, reduced, mujoco)`` (:class:`RollComparison`): the roll metrics of the
-        ``roll`` kind plus ``trail_length_ref_mm``, the per-sample error table, the reduced table
-        at MuJoCo's sample times and MuJoCo's table.
+        :class:`RollComparison` (unpacks as ``metrics, errors, reduced, mujoco``): the roll metrics
+        of the ``roll`` kind plus ``trail_length_ref_mm``, the per-sample error table, the reduced
+        table at MuJoCo's sample times and MuJoCo's table, on the common span.
     Raises:
-        RuntimeError: if either run stops before ``duration``.
+        ValueError: for settings MuJoCo cannot follow (``sample_dt`` not a whole number of
+            steps) or a run over the sample / step budgets, before any computing.
     """
-    mt, every = _mujoco_roll(body, stance, y0, spin, duration, profile, sample_every_s)
-    ref = _reduced_roll(body, stance, y0, spin, duration, every * profile.timestep, rtol)
+    settings = RollSettings() if settings is None else settings
+    # The convergence study's keywords (before RollSettings): DOP853 at rtol, atol = rtol / 100,
+    # and samples every sample_every_s rounded to whole MuJoCo steps.
+    if rtol is not None:
+        settings = dataclasses.replace(settings, rtol=rtol, atol=rtol * 1e-2)
+    if sample_every_s is not None:
+        n = max(1, int(round(sample_every_s / profile.timestep)))
+        settings = dataclasses.replace(settings, sample_dt=n * profile.timestep)
+    every = _stride(settings, profile.timestep)
+    check_roll_budget(duration, profile.timestep, every)
+    mt, mj_reason, mj_message = _mujoco_roll(body, stance, y0, spin, duration, profile, settings)
+    ref = _reduced_roll(body, stance, y0, spin, duration, every * profile.timestep, settings)
+    t_red = ref.table["t_s"].to_numpy()
+    keep = common_span(mt["t_s"].to_numpy(), t_red)
+    mt = mt.loc[keep].reset_index(drop=True)
+    span = RollSpan(
+        duration_s=float(duration),
+        reduced_end_s=float(ref.stop_time),
+        reduced_stop=str(ref.stop_reason),
+        reduced_message=ref.message,
+        mujoco_end_s=float(mt["t_s"].iloc[-1]),
+        mujoco_stop=mj_reason,
+        mujoco_message=mj_message,
+    )
     red = _resample(mt["t_s"].to_numpy(), ref.table)
     errors, trail_r, trail_m, (ang, com_e, w_e) = _roll_errors(red, mt, stance)
     E = mt["energy_J"].to_numpy()
@@ -168,7 +352,7 @@ def compare_roll(
         "penetration_max_um": 1e6 * float(np.nanmax(mt[f"{stance}_penetration_m"].to_numpy())),
         "reduced_energy_drift_rel": ref.summary()["energy_drift_rel"],
     }
-    return RollComparison(metrics, errors, red, mt)
+    return RollComparison(metrics, errors, red, mt, span, ref)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -12,6 +12,8 @@ __all__ = [
     "discrete_frechet",
     "trail_deviation",
     "align_in_time",
+    "common_span",
+    "TIME_RTOL",
     "trajectory_errors",
     "relative_error",
 ]
@@ -68,14 +70,44 @@ def trail_deviation(trail_ref: np.ndarray, trail_test: np.ndarray) -> dict:
     }
 
 
-def align_in_time(t_ref: np.ndarray, t_other: np.ndarray, values: np.ndarray) -> np.ndarray:
+#: Relative tolerance on sample times when two runs are aligned: two clocks that should agree
+#: differ by accumulated round-off, which grows with the number of steps (MuJoCo adds its timestep
+#: to ``data.time`` at every step: ~30000 additions over a 15 s roll at 5e-4 s drift by ~1e-11 s,
+#: beyond an absolute 1e-12 s). 1e-9 of the span is far above that round-off and far below any
+#: sample interval (>= 1e-4 s for spans up to 1e5 s).
+TIME_RTOL = 1e-9
+
+
+def _time_tol(t_other: np.ndarray, time_rtol: float) -> float:
+    return time_rtol * max(1.0, float(np.max(np.abs(t_other))))
+
+
+def common_span(t_a, t_b, *, time_rtol: float = TIME_RTOL) -> np.ndarray:
+    """Mask of the times ``t_a`` that lie in the span of ``t_b`` (with the relative tolerance
+    ``time_rtol`` of :data:`TIME_RTOL`): the samples on which two runs can be compared."""
+    t_a, t_b = np.asarray(t_a, float), np.asarray(t_b, float)
+    if len(t_b) == 0:
+        return np.zeros(len(t_a), bool)
+    tol = _time_tol(t_b, time_rtol)
+    return (t_a >= t_b[0] - tol) & (t_a <= t_b[-1] + tol)
+
+
+def align_in_time(
+    t_ref: np.ndarray, t_other: np.ndarray, values: np.ndarray, *, time_rtol: float = TIME_RTOL
+) -> np.ndarray:
     """Linear interpolation of ``values`` sampled at ``t_other`` onto ``t_ref`` (both increasing);
-    ``t_ref`` outside ``t_other``'s span is an error, not an extrapolation."""
+    ``t_ref`` outside ``t_other``'s span by more than ``time_rtol`` relative (clock round-off, see
+    :data:`TIME_RTOL`) is an error, not an extrapolation; within it, the end value is used.
+    Restrict ``t_ref`` to :func:`common_span` first to compare two runs of different lengths."""
     t_ref, t_other = np.asarray(t_ref, float), np.asarray(t_other, float)
-    if t_ref[0] < t_other[0] - 1e-12 or t_ref[-1] > t_other[-1] + 1e-12:
+    if not time_rtol >= 0:
+        raise ValueError(f"time_rtol must be >= 0, got {time_rtol}")
+    tol = _time_tol(t_other, time_rtol)
+    if t_ref[0] < t_other[0] - tol or t_ref[-1] > t_other[-1] + tol:
         raise ValueError(
             f"cannot align: reference times [{t_ref[0]}, {t_ref[-1]}] s exceed the other "
-            f"run's [{t_other[0]}, {t_other[-1]}] s"
+            f"run's [{t_other[0]}, {t_other[-1]}] s by more than {tol:.3g} s "
+            f"(relative time tolerance {time_rtol:g})"
         )
     V = np.asarray(values, float)
     flat = V.reshape(len(t_other), -1)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 
 def register(sub) -> None:
@@ -20,12 +19,52 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from reduced_model.case import load_toml, parse_rolling_case
-    from validation.cases import resolve_case_path
+ROLLING_TABLES = ("body", "feet", "initial", "run")
 
-    path = resolve_case_path(args.case)
-    case = parse_rolling_case(load_toml(path), str(path))
+
+def load_rolling_file(name_or_path: str):
+    """``(path, RollingCase)`` of a rolling case file or bundled name; a file of another kind is
+    "not a rolling case" (listing the rolling ones), not a missing-field error."""
+    from reduced_model.case import CaseError, load_toml, parse_rolling_case
+    from validation.cases import bundled_cases, resolve_case_path
+
+    path = resolve_case_path(name_or_path)
+    data = load_toml(path)
+    missing = [t for t in ("body", "feet", "initial") if t not in data]
+    if missing:
+        kind = (
+            data.get("validation", {}).get("kind")
+            if isinstance(data.get("validation"), dict)
+            else None
+        )
+        rolling = []
+        for n, p in bundled_cases().items():
+            try:
+                if all(t in load_toml(p) for t in ("body", "feet", "initial")):
+                    rolling.append(n)
+            except (OSError, ValueError):
+                continue
+        what = f"a validation case of kind {kind!r}" if kind else "a file"
+        raise CaseError(
+            f"{path}: not a rolling case: {what} without the table(s) "
+            f"{', '.join(f'[{t}]' for t in missing)}; rolling cases carry [body], [feet], "
+            f"[initial] and [run] (bundled: {', '.join(rolling) or '(none)'})"
+        )
+    return path, parse_rolling_case(data, str(path))
+
+
+def run(args) -> int:
+    from validation.cases import check_output_dir
+
+    out = None if args.out is None else check_output_dir(args.out, "--out")
+    if args.format == "parquet":
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise ValueError(
+                "--format parquet needs pyarrow (pip install pyarrow); use --format csv"
+            ) from None
+    path, case = load_rolling_file(args.case)
     res = case.run()
     summary = {
         "case": case.name,
@@ -34,9 +73,7 @@ def run(args) -> int:
         "spin": case.spin,
         **res.summary(),
     }
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         f = out / f"{case.name}_trajectory.{args.format}"
         if args.format == "csv":
             res.table.to_csv(f, index=False)

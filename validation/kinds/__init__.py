@@ -34,7 +34,17 @@ if TYPE_CHECKING:
     from ..cases import ValidationCase
     from ..report.section import Section
 
-__all__ = ["CaseKind", "KINDS", "register", "param", "kind_names", "get_kind", "run_case"]
+__all__ = [
+    "CaseKind",
+    "KINDS",
+    "register",
+    "param",
+    "kind_names",
+    "get_kind",
+    "run_case",
+    "run_case_isolated",
+    "error_section",
+]
 
 Runner = Callable[..., "Section"]
 
@@ -140,6 +150,50 @@ def run_case(case: ValidationCase, fig_dir: Path | str | None = None, progress=N
     sec.wall_s = time.perf_counter() - t0
     sec.summary["wall_s"] = sec.wall_s
     return sec
+
+
+def error_section(key: str, title: str, exc: BaseException, *, kind: str = "") -> Section:
+    """A section recording a case that could not be run: its error in the text and the summary,
+    and one failing check ``<key>: ran`` (value 0, bound >= 1), so that a report or ``validate
+    --all`` shows it and fails at the end without losing the cases that passed."""
+    from ..report.section import Check, Section
+
+    err = f"{type(exc).__name__}: {exc}"
+    sec = Section(
+        key,
+        title,
+        text=f"**This case did not run.** `{err}`",
+        summary={"kind": kind, "error": err, "metrics": {}},
+    )
+    sec.checks = [Check(f"{key}: ran", 0.0, 1.0, ">=")]
+    return sec
+
+
+def run_case_isolated(
+    case: ValidationCase | str | Path, fig_dir: Path | str | None = None, progress=None
+) -> Section:
+    """:func:`run_case` that never raises for a case's own failure: a case that cannot be loaded
+    or run (a bad file, a run that leaves the model, MuJoCo refusing the model, a budget) becomes
+    :func:`error_section` with the error text. ``case`` may be a loaded case or a name / path
+    (then loading errors are isolated too). ``KeyboardInterrupt`` and ``SystemExit`` pass.
+
+    ``testbed report`` should call it per case instead of ``run_case(load_validation_case(n))``:
+    ``run.add(name, lambda n=name: run_case_isolated(n, fig_dir=fig_dir))``.
+    """
+    t0 = time.perf_counter()
+    key, title, kind = str(case), str(case), ""
+    try:
+        if not hasattr(case, "kind"):
+            from ..cases import load_validation_case
+
+            case = load_validation_case(str(case))
+        key, title, kind = case.name, case.description or case.name, case.kind
+        return run_case(case, fig_dir=fig_dir, progress=progress)
+    except Exception as exc:  # noqa: BLE001 - isolation is the point: recorded, not swallowed
+        sec = error_section(key, title, exc, kind=kind)
+        sec.wall_s = time.perf_counter() - t0
+        sec.summary["wall_s"] = sec.wall_s
+        return sec
 
 
 def _discover() -> None:

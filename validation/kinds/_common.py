@@ -29,6 +29,7 @@ __all__ = [
     "case_checks",
     "fig_path",
     "roll_section",
+    "span_check",
     "parametric_biped_of",
     "tilted_start",
     "reduced_from_pose",
@@ -78,15 +79,33 @@ def fig_path(fig_dir, name: str) -> Path | None:
     return Path(fig_dir) / name
 
 
-def roll_section(case, body, stance, y0, spin, duration, fig_dir, *, text="", check=True):
+def roll_section(
+    case, body, stance, y0, spin, duration, fig_dir, *, text="", check=True, settings=None
+):
     """Section of a roll comparison: metrics table, trail figure, checks (unless ``check`` is
-    False) and ``summary['final_contact_mujoco_m']``."""
+    False) and ``summary['final_contact_mujoco_m']``.
+
+    ``settings`` (:class:`validation.compare.RollSettings`) are the case's ``[run]`` settings,
+    given to both models. A run that stops before ``duration`` is compared on the common span;
+    the section then carries a failing check ``compared_span_s`` and says where each run stopped.
+    """
     prof = case_profile(case)
-    metrics, errors, red, mt = compare_roll(
-        body, stance, y0, spin=spin, duration=duration, profile=prof
+    cmp = compare_roll(
+        body, stance, y0, spin=spin, duration=duration, profile=prof, settings=settings
     )
+    metrics, errors, red, mt = cmp
     sec = Section(case.name, case.description or case.name, text=text)
     sec.summary = {"kind": case.kind, "profile": prof.name, "metrics": metrics}
+    if cmp.span is not None:
+        sec.summary["span"] = cmp.span.as_dict()
+        if not cmp.span.complete:
+            sp = cmp.span
+            sec.text += (
+                f"\n\n**The runs did not both reach {sp.duration_s:g} s**: the reduced model "
+                f"stopped at {sp.reduced_end_s:.6g} s ({sp.reduced_stop}: {sp.reduced_message}), "
+                f"MuJoCo at {sp.mujoco_end_s:.6g} s ({sp.mujoco_stop}: {sp.mujoco_message}); "
+                f"the metrics are over the common {sp.compared_s:.6g} s."
+            )
     sec.tables.append(("metrics", pd.DataFrame([metrics])))
     path = fig_path(fig_dir, f"{case.name}_trail.png")
     if path is not None:
@@ -95,10 +114,18 @@ def roll_section(case, body, stance, y0, spin, duration, fig_dir, *, text="", ch
         sec.figures.append(("Contact trail, reduced vs MuJoCo, and errors over time", path))
     if check:
         sec.checks = case_checks(case, metrics)
+    if cmp.span is not None and not cmp.span.complete:
+        sec.checks.append(span_check(case, cmp.span))
     sec.summary["final_contact_mujoco_m"] = (
         mt[[f"{stance}_contact_floor_x_m", f"{stance}_contact_floor_y_m"]].to_numpy()[-1].tolist()
     )
     return sec
+
+
+def span_check(case, span) -> Check:
+    """A failing check recording a roll that stopped before its duration (value: the compared
+    span, s)."""
+    return Check(f"{case.name}: compared_span_s", span.compared_s, span.duration_s, ">=", "s")
 
 
 def parametric_biped_of(p):

@@ -12,6 +12,7 @@ import numpy as np
 from reduced_model.rolling import initial_state
 from reduced_model.spatial import homogeneous
 
+from ..compare import RollSettings
 from . import param, register
 from ._common import ROLL_METRICS, roll_section
 
@@ -51,4 +52,5 @@ def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
         rc.duration,
         fig_dir,
         text=f"Body: {rc.body_source}; stance foot `{rc.stance}`; spin `{rc.spin}`.",
+        settings=RollSettings.of_case(rc),
     )
