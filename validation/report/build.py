@@ -1,8 +1,11 @@
 """``testbed report``: run every case and study and write ``reports/``.
 
 Output: ``reports/summary.md`` (markdown, committed), ``reports/index.html`` (the same content as a
-page), ``reports/figures/*.png`` (committed, small) and ``reports/data/*.csv`` (every table in
-full; not committed). Provenance (git revision, package versions, machine, parameters) heads both.
+page), ``reports/verdicts.json`` (does the paper hold: :mod:`.verdicts`, computed from this run),
+``reports/figures/*.png`` and ``walking.mp4`` (committed, small) and ``reports/data/*.csv`` (every
+table in full). Both documents open with the verdicts; provenance (git revision, package versions,
+machine) follows. Written into the repository's own ``reports/``, the run also rewrites the
+README's results block from ``verdicts.json`` (:mod:`.readme`).
 
 The writers live beside this module: :mod:`.provenance`, :mod:`.markdown` (``summary.md`` and the
 CSV files), :mod:`.html` (``index.html``); the report's own sections in :mod:`.sections`.
@@ -18,8 +21,10 @@ from pathlib import Path
 from .html import index_html
 from .markdown import markdown_table, summary_markdown, write_tables
 from .provenance import provenance
+from .readme import REPO_ROOT, update_readme
 from .section import Section, failed_checks
 from .sections import design_section, impacts_section, models_section, robots_section
+from .verdicts import verdicts
 
 __all__ = ["build_report", "provenance", "markdown_table", "write_report", "EXTRA_SECTIONS"]
 
@@ -37,14 +42,34 @@ CASE_ORDER = (
 EXTRA_SECTIONS: list[tuple[str, str, str]] = [
     ("walking", "validation.walking.section", "walking_section"),
     ("bench", "validation.bench", "bench_section"),
+    ("study_impact_fidelity", "validation.studies.section", "impact_fidelity_section"),
 ]
 
 
 def write_report(sections: list[Section], prov: dict, root: Path, wall_s: float) -> None:
-    """Write ``summary.md``, ``index.html``, ``provenance.json`` and ``data/*.csv`` into ``root``."""
+    """Write ``summary.md``, ``index.html``, ``verdicts.json``, ``provenance.json`` and
+    ``data/*.csv`` into ``root``."""
     write_tables(sections, root)
-    (root / "summary.md").write_text(summary_markdown(sections, prov, root, wall_s))
-    (root / "index.html").write_text(index_html(sections, prov, root, wall_s))
+    vs = verdicts(sections)
+    n_checks = sum(len(s.checks) for s in sections)
+    (root / "verdicts.json").write_text(
+        json.dumps(
+            {
+                "wall_s": round(wall_s, 1),
+                "cpu_count": prov.get("cpu_count"),
+                "git_revision": prov.get("git_revision"),
+                "n_checks": n_checks,
+                "n_checks_passed": n_checks - len(failed_checks(sections)),
+                "sections": [s.key for s in sections],
+                "verdicts": [v.as_dict() for v in vs],
+            },
+            indent=1,
+            default=float,
+        )
+        + "\n"
+    )
+    (root / "summary.md").write_text(summary_markdown(sections, prov, root, wall_s, vs))
+    (root / "index.html").write_text(index_html(sections, prov, root, wall_s, vs))
     (root / "provenance.json").write_text(
         json.dumps(
             {**prov, "wall_s": wall_s, "checks": [c.as_row() for s in sections for c in s.checks]},
@@ -93,8 +118,26 @@ def _cases(run: _Runner, fig_dir: Path) -> list[Section]:
     return case_secs
 
 
-def build_report(out_dir: str | Path = "reports", *, progress=None, sections=None) -> dict:
-    """Run everything and write the report. ``sections`` may restrict to some keys."""
+def _add_video(run: _Runner, fig_dir: Path) -> None:
+    """Film the walk (:mod:`.video`) into the walking section, when that section ran."""
+    from .video import walking_video
+
+    walking = next((s for s in run.out if s.key == "walking"), None)
+    if walking is None:
+        return
+    t0 = time.perf_counter()
+    walking.videos.append(walking_video(fig_dir))
+    run.say(
+        f"[{time.perf_counter() - run.t_all:6.1f} s] walking video in {time.perf_counter() - t0:.1f} s"
+    )
+
+
+def build_report(
+    out_dir: str | Path = "reports", *, progress=None, sections=None, readme: bool | None = None
+) -> dict:
+    """Run everything and write the report. ``sections`` may restrict to some keys. ``readme``:
+    rewrite the README's results block from the new ``verdicts.json`` (default: when ``out_dir``
+    is the repository's own ``reports/`` and every section ran)."""
     from ..convergence import convergence_section
 
     say = progress or (lambda m: None)
@@ -106,8 +149,9 @@ def build_report(out_dir: str | Path = "reports", *, progress=None, sections=Non
 
     run.add("section5", lambda: design_section(fig_dir, progress=say))
     case_secs = _cases(run, fig_dir)
-    if case_secs:
-        run.out.append(impacts_section(case_secs))
+    imp = impacts_section(case_secs) if case_secs else None
+    if imp is not None and len(imp.tables[0][1]):
+        run.out.append(imp)
     run.add("convergence", lambda: convergence_section(fig_dir, progress=say))
     for key, mod, fn in EXTRA_SECTIONS:
         run.add(
@@ -116,8 +160,14 @@ def build_report(out_dir: str | Path = "reports", *, progress=None, sections=Non
         )
     run.add("robots", robots_section)
     run.add("models", lambda: models_section(fig_dir))
+    _add_video(run, fig_dir)
     wall = time.perf_counter() - run.t_all
     write_report(run.out, prov, root, wall)
+    if readme is None:
+        readme = sections is None and root.resolve() == (REPO_ROOT / "reports").resolve()
+    if readme and (REPO_ROOT / "README.md").exists():
+        if update_readme(REPO_ROOT / "README.md", root / "verdicts.json"):
+            say("README.md: results block rewritten from verdicts.json")
     fails = failed_checks(run.out)
     say(
         f"[{wall:6.1f} s] wrote {root / 'summary.md'} and {root / 'index.html'}; "

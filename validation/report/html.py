@@ -1,59 +1,256 @@
-"""The report as one HTML page, ``index.html``: the same content as ``summary.md``."""
+"""The report as one HTML page, ``index.html``.
+
+First screen: does the paper hold? (the verdict rows of :mod:`.verdicts`, each linked to the
+section that shows it), then a table of contents. Then every section: its text rendered
+(:mod:`.markup`), figures at their printed size with captions, videos, tables in scrolling boxes
+(units in the headers, 4 significant digits, each linked to its CSV file) and its checks as
+pass/fail marks with value and bound. Provenance is folded away at the end of the first screen.
+"""
 
 from __future__ import annotations
 
 import html
 import json
+import re
 from pathlib import Path
 
-from .markdown import fmt, rel_path
-from .section import Section, failed_checks
+import numpy as np
+import pandas as pd
 
-__all__ = ["CSS", "index_html"]
+from .markdown import fmt, rel_path, table_csv_path
+from .markup import inline, md_to_html
+from .section import Check, Section, failed_checks
+from .verdicts import FAILS, HOLDS, HOLDS_UNDER, Verdict, num
 
-CSS = (
-    "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;line-height:1.4}"
-    "table.tab{border-collapse:collapse;font-size:12px;margin:.5em 0}"
-    "table.tab td,table.tab th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
-    "figure{display:inline-block;margin:.5em}img{max-width:100%}"
-    "figcaption{font-size:12px;color:#444}"
+__all__ = ["CSS", "index_html", "column_header", "check_unit"]
+
+#: Rows of a table shown on the page (the CSV file has them all).
+MAX_ROWS = 200
+
+CSS = """
+body{font-family:system-ui,sans-serif;max-width:1200px;margin:auto;padding:0 1em 3em;
+ line-height:1.45;color:#222}
+h1{font-size:1.6em;margin:.6em 0 .2em}h2{margin-top:2em;border-bottom:1px solid #ddd}
+h3{font-size:1em;margin:1.2em 0 .3em}
+a{color:#0550ae}code{background:#f3f3f3;padding:0 .2em;border-radius:3px;font-size:.92em}
+pre{background:#f6f8fa;padding:.6em;overflow-x:auto;font-size:12px;line-height:1.3}
+.tw{overflow:auto;max-width:100%;max-height:34em;border:1px solid #ddd;margin:.3em 0 1em}
+table.tab{border-collapse:collapse;font-size:12.5px}
+table.tab th{position:sticky;top:0;background:#f0f3f6;font-weight:600;white-space:nowrap}
+table.tab td,table.tab th{border:1px solid #ddd;padding:2px 7px;text-align:left}
+table.tab td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+table.verdicts{border-collapse:collapse;font-size:14px;width:100%}
+table.verdicts td,table.verdicts th{border-bottom:1px solid #ddd;padding:.4em .5em;
+ vertical-align:top;text-align:left}
+table.verdicts td.key{white-space:nowrap;font-variant-numeric:tabular-nums}
+.st{font-weight:600;white-space:nowrap}.holds{color:#1a7f37}.under{color:#7d5d00}
+.fails{color:#c0182a}.notrun{color:#777}
+.pass{color:#1a7f37;font-weight:700}.fail{color:#c0182a;font-weight:700}
+.gallery{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
+figure{margin:.5em 0;max-width:100%}figure img,figure video{max-width:100%;height:auto;
+ border:1px solid #eee}figcaption{font-size:13px;color:#444;max-width:60em}
+nav.toc ol{columns:2;font-size:14px}details{margin:1em 0}summary{cursor:pointer}
+p.meta{color:#555;font-size:14px}
+"""
+
+#: Unit suffixes of column names (longest first) and how a header shows them.
+_UNITS = (
+    ("_kg_m2", "kg m²"),
+    ("_rad_s", "rad/s"),
+    ("_mm_s", "mm/s"),
+    ("_m_s", "m/s"),
+    ("_deg_per_stride", "deg/stride"),
+    ("_mrad", "mrad"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_mm", "mm"),
+    ("_um", "µm"),
+    ("_ms", "ms"),
+    ("_mJ", "mJ"),
+    ("_J", "J"),
+    ("_kg", "kg"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_rel", "rel."),
 )
 
 
-def _section(s: Section, root: Path) -> list[str]:
-    out = [f'<section id="{s.key}"><h2>{html.escape(s.title)}</h2><p>{html.escape(s.text)}</p>']
-    for cap, path in s.figures:
-        rel = rel_path(Path(path), root)
-        out.append(
-            f'<figure><img src="{rel}" alt="{html.escape(cap)}">'
-            f"<figcaption>{html.escape(cap)}</figcaption></figure>"
+def _split_unit(name: str) -> tuple[str, str]:
+    for suf, unit in _UNITS:
+        if name.endswith(suf) and len(name) > len(suf):
+            return name[: -len(suf)], unit
+        # a unit followed by a statistic: trail_rms_mm_mean -> trail rms mean [mm]
+        m = re.fullmatch(rf"(.+){suf}_(mean|max|min|median|std)", name)
+        if m:
+            return f"{m.group(1)}_{m.group(2)}", unit
+    return name, ""
+
+
+def column_header(name: str) -> str:
+    """A column name as a header, its unit in brackets: ``trail_max_mm`` -> ``trail max [mm]``."""
+    base, unit = _split_unit(str(name))
+    base = base.replace("_", " ")
+    return f"{base} [{unit}]" if unit else base
+
+
+def check_unit(c: Check) -> str:
+    """The check's unit, or the unit its metric's name ends in."""
+    return c.unit or _split_unit(c.name.split(": ", 1)[-1])[1]
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
+        v, (bool, np.bool_)
+    )
+
+
+def _table(df: pd.DataFrame) -> str:
+    cols = list(df.columns)
+    head = "".join(
+        f'<th title="{html.escape(str(c))}">{html.escape(column_header(c))}</th>' for c in cols
+    )
+    rows = []
+    for vals in df.head(MAX_ROWS).itertuples(index=False, name=None):
+        cells = "".join(
+            f'<td class="n">{fmt(v)}</td>' if _is_num(v) else f"<td>{html.escape(fmt(v))}</td>"
+            for v in vals
         )
-    for cap, df in s.tables:
+        rows.append(f"<tr>{cells}</tr>")
+    return f'<div class="tw"><table class="tab"><tr>{head}</tr>{"".join(rows)}</table></div>'
+
+
+def _checks(s: Section) -> str:
+    rows = []
+    for c in s.checks:
+        mark = (
+            '<span class="pass">✓ pass</span>' if c.passed else '<span class="fail">✗ FAIL</span>'
+        )
+        rows.append(
+            f"<tr><td>{mark}</td><td>{html.escape(c.name)}</td><td class='n'>{fmt(c.value)}</td>"
+            f"<td class='n'>{c.kind} {c.bound:g}</td><td>{html.escape(check_unit(c))}</td></tr>"
+        )
+    n_ok = sum(c.passed for c in s.checks)
+    return (
+        f'<h3 id="{s.key}-checks">Checks: {n_ok} of {len(s.checks)} pass</h3>'
+        '<div class="tw"><table class="tab"><tr><th></th><th>check</th><th>value</th>'
+        f"<th>bound</th><th>unit</th></tr>{''.join(rows)}</table></div>"
+    )
+
+
+def _img_width(path: Path) -> int | None:
+    """The figure's printed width in CSS px (96 per inch), from the PNG's pixel size and dpi, so
+    that every figure's text shows at the size it was drawn at."""
+    try:
+        from PIL import Image
+
+        with Image.open(path) as im:
+            dpi = im.info.get("dpi", (96, 96))[0] or 96
+            return int(round(im.width * 96.0 / float(dpi)))
+    except (OSError, ImportError, ValueError):
+        return None
+
+
+def _media(s: Section, root: Path) -> str:
+    out = []
+    for cap, path in s.figures:
+        rel, w = rel_path(Path(path), root), _img_width(Path(path))
+        width = f' width="{w}"' if w else ""
         out.append(
-            f"<h3>{html.escape(cap)}</h3>"
-            + df.head(200).to_html(
-                index=False, float_format=lambda v: fmt(v), border=0, classes="tab"
-            )
+            f'<figure><img src="{html.escape(rel)}"{width} alt="{html.escape(cap)}" '
+            f"><figcaption>{inline(cap)}</figcaption></figure>"
+        )
+    for cap, path in s.videos:
+        rel = html.escape(rel_path(Path(path), root))
+        tag = (
+            f'<img src="{rel}" alt="{html.escape(cap)}">'
+            if str(path).endswith(".gif")
+            else f'<video src="{rel}" controls muted loop playsinline preload="auto"></video>'
+        )
+        out.append(f"<figure>{tag}<figcaption>{inline(cap)}</figcaption></figure>")
+    return f'<div class="gallery">{"".join(out)}</div>' if out else ""
+
+
+def _section(s: Section, root: Path) -> str:
+    out = [f'<section id="{s.key}"><h2>{html.escape(s.title)}</h2>', md_to_html(s.text)]
+    out.append(_media(s, root))
+    for i, (cap, df) in enumerate(s.tables):
+        csv = html.escape(rel_path(table_csv_path(root, s, i), root))
+        more = f" (first {MAX_ROWS} of {len(df)} rows)" if len(df) > MAX_ROWS else ""
+        out.append(
+            f"<h3>{inline(cap)}</h3><p class='meta'>{len(df)} rows{more} · "
+            f'<a class="csv" href="{csv}">{csv}</a></p>' + _table(df)
         )
     if s.checks:
-        ct = s.checks_table()
-        out.append("<h3>checks</h3>" + ct.to_html(index=False, border=0, classes="tab"))
+        out.append(_checks(s))
     out.append("</section>")
-    return out
+    return "\n".join(out)
 
 
-def index_html(sections: list[Section], prov: dict, root: Path, wall_s: float) -> str:
-    """The text of ``index.html``: a provenance header, then every section."""
+_STATUS_CLASS = {HOLDS: "holds", HOLDS_UNDER: "under", FAILS: "fails"}
+
+
+def _verdict_table(vs: list[Verdict]) -> str:
+    rows = []
+    for v in vs:
+        cls = _STATUS_CLASS.get(v.status, "notrun")
+        key = (
+            f"{num(v.value, v.unit, 2)}<br><small>bound {html.escape(v.bound)}</small>"
+            if v.value is not None
+            else "–"
+        )
+        link = f'<a href="#{v.anchor}">section</a>' if v.anchor else ""
+        rows.append(
+            f"<tr><td>{html.escape(v.claim)}</td><td class='st {cls}'>{html.escape(v.status)}</td>"
+            f"<td>{inline(v.text)}</td><td class='key'>{key}</td><td>{link}</td></tr>"
+        )
+    return (
+        '<table class="verdicts" id="verdicts"><tr><th>claim of the paper</th><th>verdict</th>'
+        "<th>what this run measured (MuJoCo as ground truth)</th><th>key number</th><th></th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
+
+
+def _toc(sections: list[Section]) -> str:
+    items = []
+    for s in sections:
+        n_ok = sum(c.passed for c in s.checks)
+        mark = (
+            ""
+            if not s.checks
+            else f" <span class='{'pass' if n_ok == len(s.checks) else 'fail'}'>"
+            f"{n_ok}/{len(s.checks)}</span>"
+        )
+        items.append(f'<li><a href="#{s.key}">{html.escape(s.title)}</a>{mark}</li>')
+    return f'<nav class="toc"><h2 id="contents">Contents</h2><ol>{"".join(items)}</ol></nav>'
+
+
+def index_html(
+    sections: list[Section], prov: dict, root: Path, wall_s: float, vs: list[Verdict] | None = None
+) -> str:
+    """The text of ``index.html``: verdicts, contents, provenance (folded), then every section."""
+    from .verdicts import verdicts
+
+    vs = verdicts(sections) if vs is None else vs
     fails = failed_checks(sections)
     n_checks = sum(len(s.checks) for s in sections)
+    dirty = " (with uncommitted changes)" if prov.get("git_dirty") is True else ""
     head = (
-        f"<h1>Validation report</h1><p>git {html.escape(prov['git_revision'])}, "
-        f"{html.escape(prov['date_utc'])} UTC, run time {wall_s:.1f} s; "
-        f"{n_checks - len(fails)} of {n_checks} checks pass.</p>"
-        f"<pre>{html.escape(json.dumps(prov, indent=1))}</pre>"
+        "<h1>Does the paper hold? Reduced locked-inertia rolling-foot model vs MuJoCo</h1>"
+        f"<p class='meta'>{n_checks - len(fails)} of {n_checks} regression checks pass · "
+        f"report run time {wall_s:.1f} s · git {html.escape(str(prov.get('git_revision', ''))[:12])}"
+        f"{dirty} · {html.escape(str(prov.get('date_utc', '')))} UTC · "
+        '<a href="summary.md">summary.md</a> · <a href="provenance.json">provenance.json</a></p>'
+        + _verdict_table(vs)
+        + _toc(sections)
+        + "<details><summary>Provenance (git, packages, machine)</summary><pre>"
+        + html.escape(json.dumps(prov, indent=1, default=str))
+        + "</pre></details>"
     )
-    body = "".join(part for s in sections for part in _section(s, root))
+    body = "\n".join(_section(s, root) for s in sections)
     return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>Validation report</title>"
-        f"<style>{CSS}</style></head><body>{head}{body}</body></html>\n"
+        "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        "<title>Validation report</title><link rel='icon' href='data:,'>"
+        f"<style>{CSS}</style></head><body>{head}\n{body}</body></html>\n"
     )

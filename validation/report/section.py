@@ -2,8 +2,8 @@
 
 A section has a title, some markdown text, tables (pandas, units in column names), figures (PNG
 files written into the report's figure folder), a JSON-able summary and regression checks
-(:class:`Check`: a measured value against its bound). The report generator renders sections to
-markdown and HTML; tests assert that every check passes.
+(:class:`Check`: a measured value against its bound), and optionally videos. The report
+generator renders sections to markdown and HTML; tests assert that every check passes.
 """
 
 from __future__ import annotations
@@ -57,6 +57,8 @@ class Section:
     summary: dict = field(default_factory=dict)
     checks: list[Check] = field(default_factory=list)
     wall_s: float = 0.0
+    #: videos (caption, MP4 or GIF file in the report folder), shown after the figures
+    videos: list[tuple[str, Path]] = field(default_factory=list)
 
     def checks_table(self) -> pd.DataFrame:
         return pd.DataFrame([c.as_row() for c in self.checks])

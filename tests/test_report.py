@@ -1,0 +1,170 @@
+"""The report writer: verdicts computed from sections (and changed by perturbed ones), the safe
+text renderer, table headers, the README block against the committed report, the figure style."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from validation.report.html import column_header, index_html
+from validation.report.markup import md_to_html
+from validation.report.readme import BEGIN, END, REPO_ROOT, current_block, render_block
+from validation.report.section import Check, Section
+from validation.report.verdicts import FAILS, HOLDS, HOLDS_UNDER, NOT_RUN, verdicts
+
+
+def _sections() -> list[Section]:
+    """One small section per verdict row, every check passing."""
+    robots = Section("robots", "robots", summary={"n": 22})
+    robots.checks = [Check("robots: Eq. 2 vs pinocchio, worst relative difference", 1.5e-15, 1e-10)]
+    drops = Section("drops_section5", "drops", summary={
+        "profile": "near_rigid", "metrics": {"impacts": 24, "loss_rel_err_eq27_mean": 0.007}})  # fmt: skip
+    drops.checks = [Check("drops_section5: loss_rel_err_eq27_max", 0.017, 0.03)]
+    roll = Section("heel_to_toe", "roll", summary={"metrics": {"trail_length_ref_mm": 266.0}})
+    roll.checks = [
+        Check("heel_to_toe: trail_max_mm", 0.027, 0.005, ">="),
+        Check("heel_to_toe: trail_max_mm", 0.027, 0.06),
+    ]
+    hum = Section("humanoid_drop", "talos")
+    hum.tables = [("per-impact energies", pd.DataFrame(
+        {"joints": ["weld", "position"], "rel_err_eq27": [0.01, 2.46]}))]  # fmt: skip
+    hum.checks = [
+        Check("humanoid_drop: loss_rel_err_eq27_max", 0.019, 0.04),
+        Check("humanoid_drop: measured_between_fraction", 1.0, 1.0, ">="),
+    ]
+    fid = [{"leg_mass_fraction": f, "mode": "one_step", "compensated": False} for f in (0.01, 0.3)]
+    walk = Section("walking", "walking", summary={"fidelity": fid})
+    walk.checks = [
+        Check("one_step_trail_rms_mean", 2.45, 4.0, unit="mm"),
+        Check("impact_energy_error_ratio_max_to_min_share", 5.4, 4.0, ">="),
+        Check("eq29_heading_err_max_abs", 0.075, 0.5, unit="deg"),
+        Check("eq30_heading_err_max_abs", 2.4, 4.0, unit="deg"),
+        Check("step_length_eq31_vs_mujoco", 3e-4, 0.01, unit="m"),
+    ]
+    s5 = Section("section5", "V", summary={"optimum": {"width_m": 0.2289, "speed_rad_s": 1.309}})
+    s5.checks = [Check("section5: Newton d (fast path)", 1.6e-13, 1e-9)]
+    s5o = Section("section5_optimum", "V opt")
+    s5o.checks = [Check("section5_optimum: d_mujoco_mm", 0.0196, 0.05)]
+    err = {"error_vs_exact_no_spin": {"max_m": 3.6e-9}}
+    bench = Section("bench", "bench", summary={
+        "grid": {"shape": [21, 26], "points": 546},
+        "methods": {"fast": {"ratio_to_fast": 1.0, **err},
+                    "mujoco_no_spin_implicitfast": {"ratio_to_fast": 33.0, **err}},
+        "targets": [{"target": "fast path >= 10x faster than no_spin implicitfast", "bound": ">= 10",
+                     "met": True}]})  # fmt: skip
+    return [robots, drops, roll, hum, walk, s5, s5o, bench]
+
+
+def _by_key(secs) -> dict:
+    return {v.key: v for v in verdicts(secs)}
+
+
+def test_every_row_holds_on_passing_sections():
+    v = _by_key(_sections())
+    assert [x.status for x in v.values()] == [
+        HOLDS, HOLDS_UNDER, HOLDS, HOLDS_UNDER, HOLDS_UNDER, HOLDS, HOLDS, HOLDS]  # fmt: skip
+    # the numbers come from the sections, with units and bounds
+    assert v["theorem1"].value == 0.027 and v["theorem1"].bound == "0.005 to 0.06 mm"
+    assert "266 mm" in v["theorem1"].text
+    assert v["impacts"].value == pytest.approx(1.7) and v["impacts"].unit == "%"
+    assert "246 %" in v["hyp2"].text
+    assert v["design"].value == 0.0196 and v["design"].anchor == "section5"
+    assert "21 x 26" in v["speed"].text and v["speed"].value == 33.0
+
+
+@pytest.mark.parametrize(
+    "key, section, check, value",
+    [
+        ("eq2", "robots", 0, 1e-6),  # a failing check
+        ("impacts", "drops_section5", 0, 0.05),
+        ("theorem1", "heel_to_toe", 1, 0.2),  # above the band
+        ("theorem1", "heel_to_toe", 0, 0.001),  # below the band: MuJoCo too close to be true
+        ("hyp2", "humanoid_drop", 0, 0.3),
+        ("hyp5", "walking", 1, 1.5),
+        ("gait", "walking", 3, 7.0),
+        ("design", "section5_optimum", 0, 0.5),
+    ],
+)
+def test_a_perturbed_section_changes_its_verdict(key, section, check, value):
+    secs = _sections()
+    sec = next(s for s in secs if s.key == section)
+    c = sec.checks[check]
+    sec.checks[check] = replace(c, value=value)
+    if key == "theorem1":  # a band: both checks carry the same value
+        sec.checks = [replace(x, value=value) for x in sec.checks]
+    v = _by_key(secs)[key]
+    assert v.status == FAILS
+    assert v.text.startswith("fails where") and c.name in v.text
+    # rows that do not read the perturbed section keep their verdict
+    readers = {"walking": {"hyp5", "gait"}, "humanoid_drop": {"hyp2", "impacts"}}
+    others = {k: x.status for k, x in _by_key(secs).items() if k not in readers.get(section, {key})}
+    assert FAILS not in others.values()
+
+
+def test_missed_speed_target_and_missing_sections():
+    secs = _sections()
+    bench = secs[-1]
+    bench.summary["targets"][0]["met"] = False
+    assert _by_key(secs)["speed"].status == FAILS
+    v = _by_key([s for s in secs if s.key not in ("walking", "robots")])
+    assert v["hyp5"].status == v["gait"].status == v["eq2"].status == NOT_RUN
+    assert v["hyp5"].anchor == "" and v["hyp5"].value is None
+    assert v["theorem1"].status == HOLDS
+
+
+def test_html_first_screen_links_and_escapes(tmp_path):
+    secs = _sections()
+    secs[0].text = "a <script>alert(1)</script> `tau` and ``dt``\n\n* A: first\n* B: **second**"
+    secs[0].tables = [("t", pd.DataFrame({"trail_max_mm": [0.0268123], "name": ["<b>"]}))]
+    page = index_html(secs, {"git_revision": "x", "date_utc": "now"}, tmp_path, 1.0)
+    assert "<script>" not in page and "&lt;script&gt;" in page
+    assert "<code>tau</code>" in page and "<li>B: <strong>second</strong></li>" in page
+    assert 'href="data/robots_0.csv"' in page and "trail max [mm]" in page
+    assert ">0.02681<" in page and "&lt;b&gt;" in page
+    assert page.index('id="verdicts"') < page.index('id="contents"') < page.index("<details>")
+    for s in secs:
+        assert f'href="#{s.key}"' in page and f'id="{s.key}"' in page
+
+
+def test_markup():
+    assert md_to_html("x < y & `a<b`") == "<p>x &lt; y &amp; <code>a&lt;b</code></p>"
+    assert md_to_html("```\n<pre> x\n```") == "<pre>&lt;pre&gt; x</pre>"
+    assert "<em>" not in md_to_html("2 * 3 * 4")
+    long = " ".join(f"Sentence {i} has five words." for i in range(60))
+    assert md_to_html(long).count("<p>") > 2
+
+
+def test_column_headers():
+    assert column_header("trail_max_mm") == "trail max [mm]"
+    assert column_header("trail_rms_mm_mean") == "trail rms mean [mm]"
+    assert column_header("angvel_max_rad_s") == "angvel max [rad/s]"
+    assert column_header("J1_kg_m2") == "J1 [kg m²]"
+    assert column_header("robot") == "robot"
+
+
+def test_readme_block_matches_committed_report():
+    vj = REPO_ROOT / "reports" / "verdicts.json"
+    if not vj.exists():
+        pytest.skip("the committed report predates verdicts.json: run make report")
+    block = current_block((REPO_ROOT / "README.md").read_text())
+    assert block is not None, f"README.md lacks {BEGIN} ... {END}"
+    assert block == render_block(json.loads(vj.read_text())), "run make report"
+    summary = (REPO_ROOT / "reports" / "summary.md").read_text()
+    for v in json.loads(vj.read_text())["verdicts"]:
+        assert v["text"].replace("|", "\\|") in summary
+
+
+def test_short_log_axes_get_plain_labels(tmp_path):
+    from matplotlib.ticker import FuncFormatter
+
+    from validation.figures.style import new_figure, save
+
+    fig, ax = new_figure()
+    ax.loglog([0.5, 1, 2, 8], [0.002, 0.01, 0.02, 0.03])
+    save(fig, tmp_path / "f.png")
+    assert isinstance(ax.xaxis.get_major_formatter(), FuncFormatter)
+    assert Path(tmp_path / "f.png").stat().st_size > 0

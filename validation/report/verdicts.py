@@ -1,0 +1,395 @@
+"""Does the paper hold? One :class:`Verdict` per claim or hypothesis, computed from the sections of
+this run (their ``summary`` and their checks, found by name), never typed in.
+
+Each row is a function of the built :class:`~validation.report.section.Section` objects: it reads
+its numbers from the sections' summaries, tables and checks, and its status from those checks:
+
+- ``"holds"``: every check the row rests on passes;
+- ``"holds under"``: they pass, and the claim is shown only under a stated condition (near-rigid
+  contact, welded joints, light legs);
+- ``"fails"``: a check the row rests on fails (the text names it, with value and bound);
+- ``"not run"``: a section the row needs is not in this run (``testbed report --only``) or lacks
+  the check the row reads.
+
+The rows feed the report's first screen (:mod:`.html`), ``summary.md`` and ``verdicts.json``, and
+from there the README's results block (:mod:`.readme`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+from .section import Check, Section
+
+__all__ = ["Verdict", "VERDICT_ROWS", "verdicts", "num"]
+
+HOLDS, HOLDS_UNDER, FAILS, NOT_RUN = "holds", "holds under", "fails", "not run"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One row of the first screen: the claim, the verdict in words, its key number and where the
+    report shows it (``anchor``: a section key)."""
+
+    key: str
+    claim: str
+    status: str
+    text: str
+    value: float | None = None
+    unit: str = ""
+    bound: str = ""
+    anchor: str = ""
+    checks: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["checks"] = list(self.checks)
+        return d
+
+
+def num(v: float, unit: str = "", digits: int = 2) -> str:
+    """``v`` at ``digits`` significant digits (at least), with its unit: ``1.7 %``, ``1.5e-15``."""
+    v = float(v)
+    if v != v:
+        s = "nan"
+    elif v == 0:
+        s = "0"
+    elif 1e-3 <= abs(v) < 1e5:
+        s = f"{v:.{digits}g}" if abs(v) < 10**digits else f"{v:.0f}"
+    else:
+        s = f"{v:.{digits}g}"
+    return f"{s} {unit}".strip() if unit not in ("", "1") else s
+
+
+@dataclass(frozen=True)
+class _Band:
+    """The checks of one metric (an upper bound, a lower bound or both: a band)."""
+
+    checks: tuple[Check, ...]
+
+    @property
+    def value(self) -> float:
+        return float(self.checks[0].value)
+
+    @property
+    def name(self) -> str:
+        return self.checks[0].name
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    @property
+    def kind(self) -> str:
+        kinds = {c.kind for c in self.checks}
+        return kinds.pop() if len(kinds) == 1 else "in"
+
+    @property
+    def bound(self) -> float:
+        """The upper bound if there is one, else the lower."""
+        up = [c.bound for c in self.checks if c.kind == "<="]
+        return min(up) if up else max(c.bound for c in self.checks)
+
+    def bound_text(self, unit: str = "", scale: float = 1.0) -> str:
+        lo = [c.bound for c in self.checks if c.kind == ">="]
+        up = [c.bound for c in self.checks if c.kind == "<="]
+        if lo and up:
+            return f"{num(max(lo) * scale)} to {num(min(up) * scale, unit)}"
+        return f"{self.checks[0].kind} {num(self.checks[0].bound * scale, unit)}"
+
+
+class _Run:
+    """The sections of one run, looked up by key, and their checks by name."""
+
+    def __init__(self, sections: list[Section]):
+        self.secs = {s.key: s for s in sections}
+
+    def sec(self, key: str) -> Section | None:
+        return self.secs.get(key)
+
+    def check(self, key: str, name: str) -> _Band | None:
+        """The checks named ``name`` in section ``key`` (their full name, or the part after
+        ``"<case>: "``), or None."""
+        s = self.secs.get(key)
+        cs = tuple(
+            c
+            for c in (s.checks if s is not None else ())
+            if c.name == name or c.name.split(": ", 1)[-1] == name
+        )
+        return _Band(cs) if cs else None
+
+
+class _Missing(Exception):
+    """A section or check the row needs is not in this run."""
+
+
+def _need_sec(run: _Run, key: str) -> Section:
+    s = run.sec(key)
+    if s is None:
+        raise _Missing(f"section `{key}` not run")
+    return s
+
+
+def _need(run: _Run, key: str, name: str) -> _Band:
+    _need_sec(run, key)
+    c = run.check(key, name)
+    if c is None:
+        raise _Missing(f"check `{name}` missing from section `{key}`")
+    return c
+
+
+def _need_any(run: _Run, key: str, *names: str) -> _Band:
+    """The first of ``names`` that section ``key`` has (check names of a section that renamed
+    them)."""
+    for n in names:
+        c = run.check(key, n)
+        if c is not None:
+            return c
+    return _need(run, key, names[0])
+
+
+def _bound(c: _Band, unit: str = "", scale: float = 1.0) -> str:
+    return c.bound_text(unit, scale)
+
+
+def _failing(bands) -> str:
+    bad = [c for b in bands for c in b.checks if not c.passed]
+    return "; ".join(f"{c.name} = {num(c.value)} (bound {c.kind} {c.bound:g})" for c in bad)
+
+
+def _status(bands: list[_Band], ok_status: str, text: str) -> tuple[str, str]:
+    if any(not b.passed for b in bands):
+        return FAILS, "fails where " + _failing(bands)
+    return ok_status, text
+
+
+# ----------------------------------------------------------------------------------------------
+# the rows, in the paper's order
+# ----------------------------------------------------------------------------------------------
+
+
+def _eq2(run: _Run) -> Verdict:
+    c = _need(run, "robots", "Eq. 2 vs pinocchio, worst relative difference")
+    n = run.sec("robots").summary.get("n", 0)
+    used, text = (
+        [c],
+        (
+            f"holds to {num(c.value)} relative (bound {c.bound_text()}) against pinocchio's crba and "
+            f"ccrba on {n} robot postures"
+        ),
+    )
+    w = run.check("locked_biped", "weld_vs_single_pos_mm")
+    if w is not None:
+        used.append(w)
+        text += f"; a welded MuJoCo biped and one body with its locked inertia agree to {num(w.value, 'mm')}"
+    st, text = _status(used, HOLDS, text)
+    return Verdict("eq2", "Eq. 2: locked inertia", st, text, c.value, "", _bound(c), "robots",
+                   tuple(x.name for x in used))  # fmt: skip
+
+
+def _impacts(run: _Run) -> Verdict:
+    c = _need(run, "drops_section5", "loss_rel_err_eq27_max")
+    s = run.sec("drops_section5")
+    m = s.summary.get("metrics", {})
+    used = [c] + [x for x in [run.check("drops_section5", "loss_rel_err_eq27_mean")] if x]
+    text = (
+        f"holds within {num(100 * c.value, '%')} of the energy lost (bound "
+        f"{c.bound_text('%', 100)}; mean {num(100 * m.get('loss_rel_err_eq27_mean', float('nan')), '%')}) "
+        f"on {int(m.get('impacts', 0))} drops, under near-rigid contact (MuJoCo profile "
+        f"`{s.summary.get('profile', '?')}`)"
+    )
+    h = run.check("humanoid_drop", "loss_rel_err_eq27_max")
+    if h is not None:
+        used.append(h)
+        text += f"; within {num(100 * h.value, '%')} on a welded TALOS"
+    r = run.check("rocking_biped", "energy_after_rel_err_max")
+    if r is not None:
+        used.append(r)
+        text += f"; energy after each of a rocking biped's impacts within {num(100 * r.value, '%')}"
+    st, text = _status(used, HOLDS_UNDER, text)
+    return Verdict("impacts", "Eq. 17 / 27: impacts as momentum projections", st, text,
+                   100 * c.value, "%", _bound(c, "%", 100), "drops_section5",
+                   tuple(x.name for x in used))  # fmt: skip
+
+
+def _rolling(run: _Run) -> Verdict:
+    c = _need(run, "heel_to_toe", "trail_max_mm")
+    m = run.sec("heel_to_toe").summary.get("metrics", {})
+    used = [c]
+    text = (
+        f"holds to {num(c.value, 'mm')} contact-trail deviation over a "
+        f"{num(m.get('trail_length_ref_mm', float('nan')), 'mm', 3)} roll (bound "
+        f"{c.bound_text('mm')}), MuJoCo near-rigid contact"
+    )
+    e = run.check("heel_to_toe", "reduced_energy_drift_rel")
+    if e is not None:
+        used.append(e)
+        text += f"; the reduced model conserves energy to {num(e.value)}"
+    k = run.check("convergence", "convergence: trail error shrinks along A (finest/coarsest)")
+    if k is not None:
+        used.append(k)
+        text += (
+            f"; the deviation falls to {num(100 * k.value, '%')} of its coarsest value as "
+            "MuJoCo's contact stiffens"
+        )
+    st, text = _status(used, HOLDS, text)
+    return Verdict("theorem1", "Theorem 1: rolling without slip on a convex foot", st, text,
+                   c.value, "mm", _bound(c, "mm"), "heel_to_toe", tuple(x.name for x in used))  # fmt: skip
+
+
+def _servo_overprediction(sec: Section) -> float | None:
+    """Largest relative over-prediction of the loss by Eq. 27 with servo-held joints."""
+    for cap, df in sec.tables:
+        if cap.startswith("per-impact") and {"joints", "rel_err_eq27"} <= set(df.columns):
+            servo = df[df["joints"] != "weld"]
+            if len(servo):
+                return float(servo["rel_err_eq27"].max())
+    return None
+
+
+def _hyp2(run: _Run) -> Verdict:
+    c = _need(run, "humanoid_drop", "loss_rel_err_eq27_max")
+    used = [c]
+    text = (
+        f"holds only where the joints are locked: Eq. 27 within {num(100 * c.value, '%')} of the "
+        f"loss with welded joints (bound {c.bound_text('%', 100)})"
+    )
+    over = _servo_overprediction(run.sec("humanoid_drop"))
+    if over is not None:
+        text += f"; with servo-held joints Eq. 27 over-predicts the loss by up to {num(100 * over, '%')}"
+    b = run.check("humanoid_drop", "measured_between_fraction")
+    if b is not None:
+        used.append(b)
+        text += (
+            f", and the measured loss lies between Eq. 17 (joints free) and Eq. 27 at "
+            f"{num(100 * b.value, '%', 3)} of impacts"
+        )
+    st, text = _status(used, HOLDS_UNDER, text)
+    return Verdict("hyp2", "Hypothesis 2: joints locked through the impact", st, text,
+                   100 * c.value, "%", _bound(c, "%", 100), "humanoid_drop",
+                   tuple(x.name for x in used))  # fmt: skip
+
+
+def _hyp5(run: _Run) -> Verdict:
+    c = _need_any(run, "walking", "one_step_trail_rms_mean", "input_replay_trail_rms_mean")
+    r = _need(run, "walking", "impact_energy_error_ratio_max_to_min_share")
+    fid = [
+        f
+        for f in run.sec("walking").summary.get("fidelity", [])
+        if f.get("mode") == "one_step" and not f.get("compensated")
+    ]
+    shares = sorted(float(f["leg_mass_fraction"]) for f in fid)
+    span = f"{num(100 * shares[0], '%')} to {num(100 * shares[-1], '%')}" if shares else "?"
+    text = (
+        f"holds within {num(c.value, 'mm')} one-step trail RMS (bound {c.bound_text('mm')}) for "
+        f"legs from {span} of the mass; what the model misses grows with the legs: its impact-energy "
+        f"error is {num(r.value, '', 2)}x larger at the heaviest legs than at the lightest (check "
+        f"{r.bound_text()})"
+    )
+    st, text = _status([c, r], HOLDS_UNDER, text)
+    return Verdict("hyp5", "Hypothesis 5: legs light compared with the body", st, text, c.value,
+                   "mm", _bound(c, "mm"), "walking", (c.name, r.name))  # fmt: skip
+
+
+def _gait(run: _Run) -> Verdict:
+    e29 = _need_any(run, "walking", "eq29_heading_err_max_abs", "turn_eq29_heading_err_max_abs")
+    e31 = _need(run, "walking", "step_length_eq31_vs_mujoco")
+    e30 = run.check("walking", "eq30_heading_err_max_abs")
+    text = (
+        f"Eq. 29 holds to {num(e29.value, 'deg')} of MuJoCo's heading (bound "
+        f"{e29.bound_text('deg')}; `{e29.name}`)"
+        + (f", Eq. 30 to {num(e30.value, 'deg')} (bound {e30.bound_text('deg')})" if e30 else "")
+        + f", Eq. 31's step length to {num(1e3 * e31.value, 'mm')} (bound "
+        f"{e31.bound_text('mm', 1e3)}), over the steady steps of the walk"
+    )
+    used = [b for b in (e29, e30, e31) if b is not None]
+    st, text = _status(used, HOLDS, text)
+    return Verdict("gait", "Eq. 29-31: gait geometry", st, text, e29.value, "deg",
+                   _bound(e29, "deg"), "walking", tuple(b.name for b in used))  # fmt: skip
+
+
+def _design(run: _Run) -> Verdict:
+    c = _need(run, "section5", "Newton d (fast path)")
+    s = run.sec("section5").summary
+    o = s.get("optimum", {})
+    used = [c] + [x for x in [run.check("section5", "d by the reference integrator"),
+                              run.check("section5", "optimum inside the sweep box")] if x]  # fmt: skip
+    text = (
+        f"holds: the optimum 2r_y = {num(o.get('width_m', float('nan')), 'm', 4)}, |w_init| = "
+        f"{num(o.get('speed_rad_s', float('nan')), 'rad/s', 4)} lies inside the sweep and reaches "
+        f"d = {num(c.value, 'm')} (bound {c.bound_text('m')})"
+    )
+    value, unit, bound, anchor = c.value, "m", _bound(c, "m"), "section5"
+    mj = run.check("section5_optimum", "d_mujoco_mm")
+    if mj is not None:
+        used.append(mj)
+        text += (
+            f"; MuJoCo, started there, ends {num(mj.value, 'mm')} from the target "
+            f"(bound {mj.bound_text('mm')})"
+        )
+        value, unit, bound = mj.value, "mm", _bound(mj, "mm")
+    st, text = _status(used, HOLDS, text)
+    return Verdict("design", "Section V: foot-shape design (d = 0 at the optimum)", st, text,
+                   value, unit, bound, anchor, tuple(x.name for x in used))  # fmt: skip
+
+
+def _speed(run: _Run) -> Verdict:
+    s = _need_sec(run, "bench").summary
+    M, g = s.get("methods", {}), s.get("grid", {})
+    key = "mujoco_no_spin_implicitfast"
+    if key not in M or "fast" not in M:
+        raise _Missing(f"method `{key}` missing from section `bench`")
+    ratio = float(M[key]["ratio_to_fast"])
+    tgt = next(
+        (t for t in s.get("targets", []) if "no_spin implicitfast" in t.get("target", "")), None
+    )
+    shape = g.get("shape", ["?", "?"])
+    err_f = M["fast"]["error_vs_exact_no_spin"]["max_m"]
+    err_m = M[key]["error_vs_exact_no_spin"]["max_m"]
+    text = (
+        f"the fast path runs the {shape[0]} x {shape[1]} sweep the report ran "
+        f"({g.get('points', '?')} rollouts) {num(ratio, '', 2)}x faster than MuJoCo's rollout "
+        f"(no_spin, implicitfast), with {num(err_f, 'm')} endpoint error against {num(err_m, 'm')}"
+    )
+    status, bound = HOLDS, ""
+    if tgt is not None:
+        b = tgt["bound"]
+        bound = f"{b} x" if isinstance(b, str) else f">= {num(b)} x"
+        if not tgt.get("met", True):
+            status = FAILS
+            text += f"; misses its target ({bound}) on this grid"
+    used = [c.name for c in run.sec("bench").checks]
+    bands = [_Band((c,)) for c in run.sec("bench").checks]
+    if any(not b.passed for b in bands):
+        status, text = FAILS, text + "; fails where " + _failing(bands)
+    return Verdict("speed", "Speed of the fast path (not a claim of the paper)", status, text,
+                   ratio, "x", bound, "bench", tuple(used))  # fmt: skip
+
+
+#: The rows in the report's order: (key, claim, function of the run).
+VERDICT_ROWS: list[tuple[str, str, str, Callable[[_Run], Verdict]]] = [
+    ("eq2", "Eq. 2: locked inertia", "robots", _eq2),
+    ("impacts", "Eq. 17 / 27: impacts as momentum projections", "drops_section5", _impacts),
+    ("theorem1", "Theorem 1: rolling without slip on a convex foot", "heel_to_toe", _rolling),
+    ("hyp2", "Hypothesis 2: joints locked through the impact", "humanoid_drop", _hyp2),
+    ("hyp5", "Hypothesis 5: legs light compared with the body", "walking", _hyp5),
+    ("gait", "Eq. 29-31: gait geometry", "walking", _gait),
+    ("design", "Section V: foot-shape design (d = 0 at the optimum)", "section5", _design),
+    ("speed", "Speed of the fast path (not a claim of the paper)", "bench", _speed),
+]
+
+
+def verdicts(sections: list[Section]) -> list[Verdict]:
+    """One :class:`Verdict` per row of :data:`VERDICT_ROWS`, computed from ``sections``; a row whose
+    section (or check) is missing says ``"not run"``."""
+    run = _Run(sections)
+    out = []
+    for key, claim, _anchor, fn in VERDICT_ROWS:
+        try:
+            out.append(fn(run))
+        except _Missing as e:
+            out.append(Verdict(key, claim, NOT_RUN, f"not run: {e}"))
+        except (KeyError, TypeError, ValueError, IndexError) as e:  # a section changed its summary
+            out.append(Verdict(key, claim, NOT_RUN, f"could not compute: {type(e).__name__}: {e}"))
+    return out
