@@ -570,3 +570,45 @@ def test_an_isolated_failure_is_shown_in_the_report_next_to_the_cases_that_ran(t
     assert "RuntimeError: MuJoCo exploded" in md
     assert "locked_biped: weld_vs_single_pos_mm" in md
     assert [k for k, _ in failed_checks([bad, good])] == ["drops_section5"]
+
+
+def test_report_records_a_section_that_raises_and_goes_on(tmp_path, monkeypatch):
+    """A study section that raises becomes a failing section in the report; the others are kept
+    and the result lists the failure (``testbed report`` then exits 1)."""
+    from validation.report import build
+
+    def boom(fig_dir, progress=None):
+        raise RuntimeError("the study fell over")
+
+    monkeypatch.setattr(build, "EXTRA_SECTIONS", [("boom", __name__, "_boom_section")])
+    monkeypatch.setitem(globals(), "_boom_section", boom)
+    res = build.build_report(tmp_path, sections={"boom", "robots"}, readme=False)
+    assert res["sections"] == ["boom", "robots"]
+    assert [f["section"] for f in res["failed"]] == ["boom"]
+    md = (tmp_path / "summary.md").read_text()
+    assert "RuntimeError: the study fell over" in md
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (
+            ["report", "--only", "nosuch"],
+            "unknown report section(s) ['nosuch']; known sections: section5,",
+        ),
+        (["report", "--out", "{file}"], "is an existing file; expected a folder"),
+    ],
+)
+def test_report_refuses_bad_requests_before_running(tmp_path, capsys, argv, needle):
+    from validation.cli import main
+
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    out = tmp_path / "out"
+    argv = [a.replace("{file}", str(f)) for a in argv]
+    if "--out" not in argv:
+        argv += ["--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not out.exists()

@@ -28,6 +28,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from ..report.section import error_section
+
 if TYPE_CHECKING:
     from pathlib import Path
 
@@ -149,23 +151,6 @@ def run_case(case: ValidationCase, fig_dir: Path | str | None = None, progress=N
     sec = get_kind(case.kind).runner(case, fig_dir=fig_dir, progress=progress)
     sec.wall_s = time.perf_counter() - t0
     sec.summary["wall_s"] = sec.wall_s
-    return sec
-
-
-def error_section(key: str, title: str, exc: BaseException, *, kind: str = "") -> Section:
-    """A section recording a case that could not be run: its error in the text and the summary,
-    and one failing check ``<key>: ran`` (value 0, bound >= 1), so that a report or ``validate
-    --all`` shows it and fails at the end without losing the cases that passed."""
-    from ..report.section import Check, Section
-
-    err = f"{type(exc).__name__}: {exc}"
-    sec = Section(
-        key,
-        title,
-        text=f"**This case did not run.** `{err}`",
-        summary={"kind": kind, "error": err, "metrics": {}},
-    )
-    sec.checks = [Check(f"{key}: ran", 0.0, 1.0, ">=")]
     return sec
 
 

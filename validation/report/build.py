@@ -22,7 +22,7 @@ from .html import index_html
 from .markdown import markdown_table, summary_markdown, write_tables
 from .provenance import provenance
 from .readme import REPO_ROOT, update_readme
-from .section import Section, failed_checks
+from .section import Section, error_section, failed_checks
 from .sections import design_section, impacts_section, models_section, robots_section
 from .verdicts import verdicts
 
@@ -43,6 +43,7 @@ EXTRA_SECTIONS: list[tuple[str, str, str]] = [
     ("walking", "validation.walking.section", "walking_section"),
     ("bench", "validation.bench", "bench_section"),
     ("study_impact_fidelity", "validation.studies.section", "impact_fidelity_section"),
+    ("g1_walking", "validation.walking.humanoid_section", "g1_walking_section"),
 ]
 
 
@@ -92,7 +93,11 @@ class _Runner:
             return None
         t0 = time.perf_counter()
         self.say(f"[{time.perf_counter() - self.t_all:6.1f} s] {key} ...")
-        sec = fn()
+        try:
+            sec = fn()
+        except Exception as exc:  # noqa: BLE001 - isolation: recorded in the report, exit 1
+            sec = error_section(key, key, exc)
+            self.say(f"[{time.perf_counter() - self.t_all:6.1f} s] {key} FAILED: {exc!r}")
         sec.wall_s = sec.wall_s or (time.perf_counter() - t0)
         self.out.append(sec)
         self.say(
@@ -105,14 +110,14 @@ class _Runner:
 
 def _cases(run: _Runner, fig_dir: Path) -> list[Section]:
     """Every bundled validation case, then the per-impact section gathered from them."""
-    from ..cases import load_validation_case, validation_case_paths
-    from ..kinds import run_case
+    from ..cases import validation_case_paths
+    from ..kinds import run_case_isolated
 
     paths = validation_case_paths()
     case_secs = []
     for name in list(CASE_ORDER) + sorted(set(paths) - set(CASE_ORDER)):
         if name in paths:
-            s = run.add(name, lambda n=name: run_case(load_validation_case(n), fig_dir=fig_dir))
+            s = run.add(name, lambda n=name: run_case_isolated(n, fig_dir=fig_dir))
             if s is not None:
                 case_secs.append(s)
     return case_secs
@@ -132,6 +137,36 @@ def _add_video(run: _Runner, fig_dir: Path) -> None:
     )
 
 
+def section_keys() -> list[str]:
+    """Every section key ``build_report`` knows, in the report's order (for ``--only``)."""
+    from ..cases import validation_case_paths
+
+    paths = validation_case_paths()
+    cases = [n for n in CASE_ORDER if n in paths] + sorted(set(paths) - set(CASE_ORDER))
+    return [
+        "section5",
+        *cases,
+        "convergence",
+        *(k for k, _, _ in EXTRA_SECTIONS),
+        "robots",
+        "models",
+    ]
+
+
+def check_request(out_dir: str | Path, sections=None) -> None:
+    """Refuse, before anything runs, an output folder that cannot be one and unknown sections."""
+    root = Path(out_dir)
+    if root.exists() and not root.is_dir():
+        raise ValueError(f"--out {str(root)!r} is an existing file; expected a folder")
+    if sections is not None:
+        known = section_keys()
+        unknown = sorted(set(sections) - set(known))
+        if unknown:
+            raise ValueError(
+                f"unknown report section(s) {unknown}; known sections: {', '.join(known)}"
+            )
+
+
 def build_report(
     out_dir: str | Path = "reports", *, progress=None, sections=None, readme: bool | None = None
 ) -> dict:
@@ -140,6 +175,7 @@ def build_report(
     is the repository's own ``reports/`` and every section ran)."""
     from ..convergence import convergence_section
 
+    check_request(out_dir, sections)
     say = progress or (lambda m: None)
     run = _Runner(sections, say)
     root = Path(out_dir)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["Check", "Section", "failed_checks"]
+__all__ = ["Check", "Section", "error_section", "failed_checks"]
 
 
 @dataclass(frozen=True)
@@ -70,3 +70,18 @@ class Section:
 
 def failed_checks(sections) -> list[tuple[str, Check]]:
     return [(s.key, c) for s in sections for c in s.checks if not c.passed]
+
+
+def error_section(key: str, title: str, exc: BaseException, *, kind: str = "") -> Section:
+    """A section recording a case or study that could not be run: its error in the text and the
+    summary, and one failing check ``<key>: ran`` (value 0, bound >= 1), so that a report or
+    ``validate --all`` shows it and fails at the end without losing the sections that passed."""
+    err = f"{type(exc).__name__}: {exc}"
+    sec = Section(
+        key,
+        title,
+        text=f"**This section did not run.** `{err}`",
+        summary={"kind": kind, "error": err, "metrics": {}},
+    )
+    sec.checks = [Check(f"{key}: ran", 0.0, 1.0, ">=")]
+    return sec
