@@ -214,3 +214,77 @@ def test_cli_walk_reports_skill_for_a_turn_and_a_push(tmp_path, capsys):
     assert {r["metric"] for r in rows} == set(METRICS)
     assert all("skill_same_foot" in r and "skill_previous" in r and "skill_mean" in r for r in rows)
     assert (tmp_path / "walk_skill.csv").exists()
+    assert {"closed loop", "causal, push-off none, lag"} <= {r["predictor"] for r in rows}
+    cl = js["closed_loop"]
+    assert len(cl["per_step"]) == cl["steps"] and set(cl["bands"]) >= {"step_time_ms"}
+    assert (tmp_path / "walk_closed_loop.csv").exists()
+
+
+# ---- the closed-loop reduced walker (issue 11, item 2) ------------------------------------------
+
+
+def test_closed_loop_runs_n_steps_on_the_steady_gait(run):
+    from validation.walking.closed_loop import closed_loop, divergence_table
+
+    cl = closed_loop(run, WARMUP, 4)
+    assert cl.status == "ok", cl.status
+    assert len(cl.steps) == 4 and [p.index for p in cl.steps] == list(range(WARMUP, WARMUP + 4))
+    # the first step is the causal predictor's step (same start, same laws; RK4 4 ms vs 2 ms)
+    ref = predict_causal(run, [WARMUP], NONE)[0]
+    assert cl.steps[0].t_step == pytest.approx(ref.t_step, abs=2e-4)
+    # each later step starts from the model's own state: its strike times are its own sums
+    t = [p.t_strike for p in cl.steps]
+    np.testing.assert_allclose(np.diff(t), [p.t_step for p in cl.steps[:-1]], atol=1e-12)
+    # feet alternate; the new stance sole was placed within the stated gap
+    assert [p.stance for p in cl.steps] == [run.steps[k].stance for k in range(WARMUP, WARMUP + 4)]
+    assert max(abs(g) for g in cl.sole_gap_m) < 1e-3
+    d = divergence_table(cl, run)
+    assert len(d) == 4 and d["status"].str.startswith("foot_strike").all()
+
+
+def test_closed_loop_divergence_moves_with_a_wrong_inertia(run):
+    from validation.walking.closed_loop import closed_loop, divergence_table
+
+    d0 = divergence_table(closed_loop(run, WARMUP, 4), run)
+    d1 = divergence_table(closed_loop(run, WARMUP, 4, inertia_scale=3.0), run)
+    moved = {m: abs(d1[m].mean() - d0[m].mean()) / d0[m].mean() for m in ("step_time_ms",
+             "trail_rms_mm", "landing_mm", "vcom_post_mm_s")}  # fmt: skip
+    print({m: round(v, 3) for m, v in moved.items()})
+    # measured: x1.5 moves these by 5-25 %, x3 by 35-90 %; the closed loop's step time is set by
+    # the landing leg's geometry and moves least
+    for m in ("trail_rms_mm", "landing_mm", "vcom_post_mm_s"):
+        assert moved[m] > 0.1, f"{m} moved only {100 * moved[m]:.1f} % with the inertia x3"
+
+
+def test_closed_loop_failure_is_a_row_with_its_reason(run, monkeypatch):
+    """A foot switch whose sole gap exceeds the stated limit is an invalid start: the run
+    records why and at which step, and the unreached steps are rows, not dropped. (The walker is
+    robust: inertia x0.02 ... x30 does not make it fail, so the limit is tightened to 1 nm.)"""
+    from validation.walking import closed_loop as CL
+
+    monkeypatch.setattr(CL, "MAX_SOLE_GAP_M", 1e-9)
+    cl = CL.closed_loop(run, WARMUP, 4)
+    assert cl.failed and "invalid_start:landing sole" in cl.status
+    assert cl.status.startswith(f"step {WARMUP + 1}:")
+    d = CL.divergence_table(cl, run)
+    assert len(d) == 4 and (d["status"] == "not_reached").sum() == 3
+    ex = CL.band_exits(d, cl)
+    assert all(v["first_step_out"] == WARMUP + 1 for v in ex.values())
+
+
+def test_inputs_protocol_and_the_momentum_frame():
+    """The biped's description satisfies the predictor's WalkerModel protocol; the momentum's
+    change of frame against a hand computation."""
+    from validation.walking.inputs import WalkerModel, momentum_in_frame
+
+    assert isinstance(WalkerDesign().description(), WalkerModel)
+    rng = np.random.default_rng(3)
+    P = rng.standard_normal(6)
+    a = 0.7
+    H = np.eye(4)
+    H[:3, :3] = _rz(a)
+    H[:3, 3] = [1.0, -2.0, 0.5]
+    L_f = P[:3] - np.cross(H[:3, 3], P[3:])
+    np.testing.assert_allclose(
+        momentum_in_frame(P, H), np.concatenate([_rz(-a) @ L_f, _rz(-a) @ P[3:]]), atol=1e-12
+    )

@@ -95,6 +95,12 @@ def register(sub) -> None:
         default=None,
         help="sliding friction coefficient of the contact profile",
     )
+    p.add_argument(
+        "--cases",
+        action="store_true",
+        help="also walk every prediction case (steady, turn, push, speed change, wide sole, torso "
+        "CoM) and report the causal predictor's and the closed loop's skill and divergence",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -197,6 +203,21 @@ def run(args) -> int:
         res = score_run(run_, first=args.warmup, name="this walk")
         res.skill.to_csv(out / "walk_skill.csv", index=False)
         summ["prediction_skill"] = res.skill.to_dict(orient="records")
+        summ["closed_loop"] = _closed_loop_summary(res)
+        if res.divergence is not None:
+            res.divergence.to_csv(out / "walk_closed_loop.csv", index=False)
+    if args.cases:
+        from validation.walking.cases import CASES, run_case
+
+        summ["cases"] = {}
+        for name, case in CASES.items():
+            r = run_case(case, warmup=args.warmup, steps=args.steps)
+            r.skill.to_csv(out / f"walk_skill_{name}.csv", index=False)
+            summ["cases"][name] = {
+                "stop_reason": r.run.stop_reason,
+                "prediction_skill": r.skill.to_dict(orient="records"),
+                "closed_loop": _closed_loop_summary(r),
+            }
     if args.json:
         print(json.dumps(summ, indent=2, default=float))
     else:
@@ -227,6 +248,20 @@ def run(args) -> int:
             f"  tables: {out}/walk_*.csv; wall {run_.wall_s:.1f} s for {run_.t_end:.1f} s simulated"
         )
     return 1 if run_.fell else 0
+
+
+def _closed_loop_summary(res) -> dict:
+    """The closed-loop walker of a scored case: its status, per-step errors and band exits."""
+    if res.closed is None:
+        return {"status": "not run (no compared step)"}
+    return {
+        "status": res.closed.status,
+        "failed": res.closed.failed,
+        "first_step": res.closed.first,
+        "steps": res.closed.n_steps,
+        "per_step": res.divergence.to_dict(orient="records"),
+        "bands": res.bands,
+    }
 
 
 def _walk_humanoid(args, out: Path) -> int:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.colors import TwoSlopeNorm
 
 from mujoco_models.render import CameraRenderer
 from mujoco_models.walk import WalkRun
@@ -21,6 +22,8 @@ __all__ = [
     "fig_fidelity",
     "fig_headings",
     "fig_skill",
+    "fig_closed_loop",
+    "fig_fidelity_grid",
     "render_strip",
 ]
 
@@ -364,3 +367,72 @@ def fig_skill(skill: pd.DataFrame, path: Path) -> Path:
     axes[0].legend(fontsize=7)
     fig.suptitle("Above 0: the model beats persistence; below 0: persistence wins", fontsize=10)
     return save(fig, path, dpi=DPI)
+
+
+def fig_closed_loop(divs: dict[str, pd.DataFrame], bands: dict, path: Path) -> Path:
+    """The closed-loop walker's per-step errors against MuJoCo (one line per case, from
+    :func:`validation.walking.closed_loop.divergence_table`), one panel per banded metric with its
+    band (``bands``: metric -> (band, unit, reason))."""
+    names = list(bands)
+    fig, axes = new_figure(2, (len(names) + 1) // 2, figsize=(12, 6.0), sharex=True)
+    for ax, m in zip(np.ravel(axes), names, strict=False):
+        band, unit, _ = bands[m]
+        for case, d in divs.items():
+            ax.plot(d["steps_from_start"], d[m], marker="o", ms=3, lw=1.2, label=case)
+            bad = ~d["status"].str.startswith("foot_strike")
+            if bad.any():
+                ax.axvline(d.loc[bad, "steps_from_start"].iloc[0], color="k", ls=":", lw=0.8)
+        ax.axhline(band, color="tab:red", ls="--", lw=1.0, label="band")
+        ax.set_title(f"{m} ({unit})", fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in np.ravel(axes)[len(names) - (len(names) + 1) // 2 :]:
+        ax.set_xlabel("steps from the start")
+    np.ravel(axes)[0].legend(fontsize=7)
+    fig.suptitle("Closed-loop reduced walker against MuJoCo, step by step (dotted: run failed)")
+    return save(fig, path, dpi=DPI)
+
+
+def fig_fidelity_grid(skill: pd.DataFrame, path: Path, *, baseline: str = "same_foot") -> Path:
+    """Heatmaps of skill against ``baseline`` over the fidelity grid
+    (:func:`validation.walking.fidelity.run_fidelity_grid`): rows predictors, columns metrics;
+    in each panel leg share (y) against (sole roll radius, torso CoM height) (x). Clipped at -3."""
+    preds = list(dict.fromkeys(skill["predictor"]))
+    metrics = list(dict.fromkeys(skill["metric"]))
+    fig, axes = new_figure(
+        len(preds), len(metrics), figsize=(2.3 * len(metrics), 2.4 * len(preds) + 0.8),
+        squeeze=False,
+    )  # fmt: skip
+    shares = sorted(skill["leg_share"].unique())
+    combos = sorted({(r, h) for r, h in zip(skill["sole_roll_radius_m"],
+                                            skill["torso_com_height_m"], strict=True)})  # fmt: skip
+    im = None
+    norm = TwoSlopeNorm(vmin=-3.0, vcenter=0.0, vmax=1.0)  # white = persistence's skill
+    for i, pr in enumerate(preds):
+        for j, m in enumerate(metrics):
+            ax = axes[i, j]
+            t = skill[(skill["predictor"] == pr) & (skill["metric"] == m)]
+            Z = np.full((len(shares), len(combos)), np.nan)
+            for r in t.itertuples():
+                Z[shares.index(r.leg_share), combos.index((r.sole_roll_radius_m,
+                                                           r.torso_com_height_m))] = getattr(
+                    r, f"skill_{baseline}")  # fmt: skip
+            im = ax.imshow(np.clip(Z, -3, 1), norm=norm, cmap="RdBu", aspect="auto")
+            for (a, b), v in np.ndenumerate(Z):
+                if np.isfinite(v):
+                    ax.text(b, a, f"{v:.2f}", ha="center", va="center", fontsize=6)
+            ax.set_yticks(range(len(shares)))
+            ax.set_yticklabels([f"{100 * s:g}%" for s in shares] if j == 0 else [], fontsize=6)
+            ax.set_xticks(range(len(combos)))
+            ax.set_xticklabels([f"{r:.2f}/{h:g}" for r, h in combos], fontsize=5, rotation=45)
+            if i == 0:
+                ax.set_title(m, fontsize=7)
+            if j == 0:
+                ax.set_ylabel(pr, fontsize=7)
+    fig.suptitle(
+        f"Skill vs {baseline} (blue: model better); x: sole roll radius b^2/c (m) / torso CoM "
+        "height (m), y: legs' share",
+        fontsize=9,
+    )
+    if im is not None:
+        fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.6)
+    return save(fig, path, dpi=DPI, tight=False)

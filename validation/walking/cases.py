@@ -1,6 +1,8 @@
-"""Walking cases for the prediction study (issue 11): the steady gait and non-steady ones (a turn,
-a lateral push, a speed change), each a MuJoCo walk, scored for the causal predictor and the
-input-replay diagnostic against the naive baselines (:mod:`validation.walking.skill`)."""
+"""Walking cases for the prediction study (issue 11): the steady gait, non-steady ones (a turn, a
+lateral push, a speed change) and two designs (a sole whose trail bends sideways, a torso CoM
+above the hip axis), each a MuJoCo walk, scored for the causal predictor, the closed-loop walker
+(:mod:`validation.walking.closed_loop`) and the input-replay diagnostic against the naive
+baselines (:mod:`validation.walking.skill`)."""
 
 from __future__ import annotations
 
@@ -14,22 +16,46 @@ from mujoco_models.walk import Push, WalkRun, walk
 from mujoco_models.walker import WalkerDesign
 
 from .causal import CAUSAL_VARIANTS, CausalVariant, predict_causal
+from .closed_loop import ClosedLoopRun, band_exits, closed_loop, divergence_table
 from .predict import Variant, predict_variants
 from .skill import measured_steps, predicted_local, skill_table, step_errors
 
-__all__ = ["WalkCase", "CASES", "CaseResult", "run_case", "score_run"]
+__all__ = [
+    "WalkCase",
+    "CASES",
+    "CaseResult",
+    "run_case",
+    "score_run",
+    "lateral_excursion_mm",
+    "WIDE_SOLE",
+    "TORSO_COM_HEIGHT_M",
+]
+
+#: A sole whose contact trail bends sideways by >= 10 mm per step (12.7 mm measured over steps
+#: 6-11): semi-axes (a, b, c) = (0.12, 0.07, 0.015) m, roll radius b^2/c = 0.327 m (the default
+#: sole's 0.083 m gives 2.6 mm; a *smaller* roll radius, b = 0.035 m, gives 1.2 mm: the contact
+#: moves sideways by the roll radius times the roll angle, and the roll angle grows less than the
+#: radius shrinks). Its pitch radius a^2/c is 0.96 m (default 0.48 m).
+WIDE_SOLE = (0.12, 0.07, 0.015)
+#: A torso CoM above the hip axis that still walks (the default is on it).
+TORSO_COM_HEIGHT_M = 0.1
 
 
 @dataclass(frozen=True)
 class WalkCase:
-    """One walking case: the gait command (``params`` changes) and an optional push."""
+    """One walking case: the gait command (``params`` changes), an optional push and the walker's
+    design changes (``design``: :class:`WalkerDesign` fields)."""
 
     name: str
     gait: dict = field(default_factory=dict)
     push: Push | None = None
+    design: dict = field(default_factory=dict)
 
     def params(self, base: GaitParams | None = None) -> GaitParams:
         return (base or GaitParams()).replace(**self.gait)
+
+    def walker(self, base: WalkerDesign | None = None) -> WalkerDesign:
+        return (base or WalkerDesign()).replace(**self.design)
 
 
 CASES = {
@@ -37,7 +63,18 @@ CASES = {
     "turn": WalkCase("turn", {"turn_rate_rad_s": 0.045, "turn_start_s": 3.0}),
     "push": WalkCase("push", push=Push((0.0, 60.0, 0.0), 6.0, 0.1)),
     "speed_change": WalkCase("speed_change", {"v_des_after": 0.8, "speed_change_s": 5.0}),
+    "wide_sole": WalkCase("wide_sole", design={"foot_semi_axes": WIDE_SOLE}),
+    "torso_com": WalkCase("torso_com", design={"torso_com_height": TORSO_COM_HEIGHT_M}),
 }
+
+
+def lateral_excursion_mm(run: WalkRun, indices) -> pd.Series:
+    """MuJoCo's contact trail's sideways excursion per step (mm): max - min of its lateral
+    coordinate in the step's frame (x along the stance foot's yaw at the strike)."""
+    meas = measured_steps(run, indices)
+    return pd.Series(
+        {k: 1e3 * float(np.ptp(m["trail"][:, 2])) for k, m in meas.items()}, name="lateral_mm"
+    )
 
 
 @dataclass
@@ -47,6 +84,9 @@ class CaseResult:
     errors: dict[str, pd.DataFrame]  # per predictor label: per-step errors
     skill: pd.DataFrame  # all predictors, all metrics
     replay: list = field(default_factory=list)  # the input-replay StepPredictions
+    closed: ClosedLoopRun | None = None  # the closed-loop walker from the first compared step
+    divergence: pd.DataFrame | None = None  # its per-step errors (closed_loop.divergence_table)
+    bands: dict = field(default_factory=dict)  # metric -> first step out of its band
 
 
 class _Replay:
@@ -68,9 +108,13 @@ def score_run(
     name: str,
     variants: tuple[CausalVariant, ...] = CAUSAL_VARIANTS,
     replay: bool = True,
+    closed_steps: int | None = None,
+    closed_variant: CausalVariant = CAUSAL_VARIANTS[1],
 ) -> CaseResult:
-    """Causal predictions (every variant) and, if ``replay``, the input-replay diagnostic of the
-    steps ``first ...`` of ``run``, scored against the baselines."""
+    """Causal predictions (every variant), the closed-loop walker from step ``first`` for
+    ``closed_steps`` steps (default: every compared step; 0: none) and, if ``replay``, the
+    input-replay diagnostic of the steps ``first ...`` of ``run``, scored against the
+    baselines."""
     last = len(run.completed_steps)
     compared = [k for k in range(first, last) if run.steps[k].post is not None]
     meas = measured_steps(run, range(max(first - 2, 1), last))
@@ -83,6 +127,25 @@ def score_run(
         e = step_errors(preds, meas, compared)
         errors[v.label] = e
         tabs.append(skill_table(e, predictor=v.label, case=name))
+    closed, div, bands = None, None, {}
+    n_cl = len(compared) if closed_steps is None else min(closed_steps, len(compared))
+    if n_cl >= 1:
+        closed = closed_loop(run, first, n_cl, closed_variant)
+        div = divergence_table(closed, run)
+        bands = band_exits(div, closed)
+        preds = {
+            p.index: predicted_local(p, meas[p.index])
+            for p in closed.steps
+            if p.status.startswith("foot_strike") and p.index in meas
+        }
+        e = step_errors(preds, meas, compared[:n_cl])
+        lab = f"closed loop, {n_cl} steps from step {first}"
+        errors["closed loop"] = e
+        t = skill_table(e, predictor="closed loop", case=name)
+        # failed and unreached steps of the run count as failures (never dropped)
+        t["steps_failed"] = int((~div["status"].str.startswith("foot_strike")).sum())
+        t["note"] = lab
+        tabs.append(t)
     if replay and len(compared) >= 1:
         v = Variant("one_step", False, "ankle_torque")
         P = predict_variants([run], [v], first_step=first)[(0, v)]
@@ -98,7 +161,7 @@ def score_run(
         lab = "input replay (diagnostic)"
         errors[lab] = e
         tabs.append(skill_table(e, predictor=lab, case=name))
-    return CaseResult(name, run, errors, pd.concat(tabs, ignore_index=True), P)
+    return CaseResult(name, run, errors, pd.concat(tabs, ignore_index=True), P, closed, div, bands)
 
 
 def run_case(
@@ -111,5 +174,5 @@ def run_case(
     **kw,
 ) -> CaseResult:
     """Walk ``case`` (``warmup + steps`` heel strikes) and score it (:func:`score_run`)."""
-    run = walk(design or WalkerDesign(), case.params(params), steps=warmup + steps, push=case.push)
+    run = walk(case.walker(design), case.params(params), steps=warmup + steps, push=case.push)
     return score_run(run, first=warmup, name=case.name, **kw)

@@ -26,11 +26,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from mujoco_models import gait_laws as GL
-from mujoco_models import state as S
 from mujoco_models.gait_controller import other_side
 from mujoco_models.walk import WalkRun
 from reduced_model import _batch as B
@@ -40,9 +38,17 @@ from reduced_model.impact import ContactRows, locked_impact
 from reduced_model.rolling import initial_state, n_rolling_dofs
 from reduced_model.spatial import inverse_pose
 
+from .inputs import StrikeState, WalkInputs, inputs_from_run, momentum_in_frame
 from .integrate import StepTask, integrate_steps
 
-__all__ = ["CausalVariant", "CausalStep", "SwingLaw", "predict_causal", "CAUSAL_VARIANTS"]
+__all__ = [
+    "CausalVariant",
+    "CausalStep",
+    "SwingLaw",
+    "predict_causal",
+    "start_from_strike",
+    "CAUSAL_VARIANTS",
+]
 
 _other = other_side
 
@@ -99,6 +105,7 @@ class _Start:
     w_post: np.ndarray
     vcom_post: np.ndarray
     energy_lost_J: float
+    strike: StrikeState
 
 
 class SwingLaw:
@@ -143,8 +150,10 @@ class SwingLaw:
         t = self.t0[idx] + tau
         return R, pos, R_pel, hip, com, vcom, GL.heading_at(self.p, t), GL.v_des_at(self.p, t)
 
-    def swing_world(self, tau, y, idx):
-        """The commanded swing sole in the world: centre, axes, and the forward speed."""
+    def swing_pose(self, tau, y, idx):
+        """The commanded swing foot in the world: body rotation and position, pelvis rotation,
+        swing hip, ankle (the foot frame's origin), foot rotation, heading, forward and
+        commanded speed."""
         R, pos, R_pel, hip, com, vcom, heading, v_des = self._state(tau, y, idx)
         land, v_fwd = GL.landing_point(
             self.p, com, vcom, heading, v_des, self.sgn[idx], self.omega0, self.h_ankle
@@ -156,6 +165,11 @@ class SwingLaw:
         )
         ankle = hip + B.matvec(R_pel, goal)
         R_f = GL.swing_foot_rotation(self.p, heading, a)
+        return R, pos, R_pel, hip, ankle, R_f, heading, v_fwd, v_des
+
+    def swing_world(self, tau, y, idx):
+        """The commanded swing sole in the world: centre, axes, and the forward speed."""
+        R, pos, _, _, ankle, R_f, _, v_fwd, v_des = self.swing_pose(tau, y, idx)
         centre = ankle + B.matvec(R_f, self.c_sole[idx])
         return R, pos, centre, B.matmul(R_f, self.R_sole[idx]), v_fwd, v_des
 
@@ -173,47 +187,38 @@ class SwingLaw:
         return self.push_gain * GL.push_off_angle(self.p, tau, v_fwd, v_des)
 
 
-def _momentum_in_frame(sim, data, H_f0: np.ndarray) -> np.ndarray:
-    """MuJoCo's total momentum ``(L, p)`` in frame ``f`` (angular about its origin)."""
-    mujoco.mj_subtreeVel(sim.model, data)
-    b = sim.base_id
-    p = sim.total_mass * data.subtree_linvel[b]
-    L = data.subtree_angmom[b] + np.cross(data.subtree_com[b] - H_f0[:3, 3], p)
-    R = H_f0[:3, :3]
-    return np.concatenate([R.T @ L, R.T @ p])
-
-
 def _ankle_pitch_axis_in_foot(q_roll: float) -> np.ndarray:
     c, s = math.cos(q_roll), math.sin(q_roll)
     return np.array([0.0, c, -s])
 
 
-def causal_start(run: WalkRun, data, idx: int, *, inertia_scale: float = 1.0, spin_row=True):
-    """The causal start of step ``idx`` from MuJoCo's pre-impact state of its heel strike only
-    (``data``: a scratch MjData). ``inertia_scale`` scales the locked rotational inertia about the
-    CoM and ``spin_row=False`` drops the no-spin row of Eq. 27: the perturbations of the tests."""
-    desc = run.design.description()
-    spin = run.design.spin
-    step = run.steps[idx]
-    st, sw = step.stance, _other(step.stance)
-    q = step.q_strike
+def _scaled_inertia(body: RigidBody, scale: float) -> RigidBody:
+    """``body`` with its rotational inertia about the CoM scaled by ``scale`` (a wrong inertia)."""
+    I = body.inertia.copy()
+    c = body.com
+    Ch = np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
+    Ic = I[:3, :3] + body.mass * Ch @ Ch
+    I[:3, :3] = scale * Ic - body.mass * Ch @ Ch
+    return RigidBody.from_spatial_inertia(I, body.feet, body.name)
+
+
+def start_from_strike(
+    inp: WalkInputs, strike: StrikeState, *, inertia_scale: float = 1.0, spin_row=True
+) -> _Start:
+    """The causal start of a step from its heel-strike state only (:class:`StrikeState`: the
+    configuration of impact, the stance foot's pose, the total momentum before the strike):
+    Eq. 27 on the locked inertia at ``q`` in the stance foot frame (``T_- = I^-1 P_-``), the
+    rolling state after it, and the swing law's per-step constants. ``inertia_scale`` scales the
+    locked rotational inertia about the CoM and ``spin_row=False`` drops the no-spin row of
+    Eq. 27: the perturbations of the tests."""
+    desc, spin = inp.model, inp.spin
+    st, sw = strike.stance, _other(strike.stance)
+    q = strike.q
     body = desc.locked_body(q, f"{st}_foot")
-    if inertia_scale != 1.0:  # scale the rotational inertia about the CoM (a wrong inertia)
-        I = body.inertia.copy()
-        Ch = np.array(
-            [
-                [0, -body.com[2], body.com[1]],
-                [body.com[2], 0, -body.com[0]],
-                [-body.com[1], body.com[0], 0],
-            ]
-        )
-        Ic = I[:3, :3] + body.mass * Ch @ Ch
-        I[:3, :3] = inertia_scale * Ic - body.mass * Ch @ Ch
-        body = RigidBody.from_spatial_inertia(I, body.feet, body.name)
-    data.qpos[:], data.qvel[:] = step.pre.qpos, step.pre.qvel
-    mujoco.mj_forward(run.sim.model, data)
-    H0 = S.body_pose(run.sim, data, f"{st}_foot")
-    P = _momentum_in_frame(run.sim, data, H0)
+    if inertia_scale != 1.0:
+        body = _scaled_inertia(body, inertia_scale)
+    H0 = np.asarray(strike.H_w_foot, float)
+    P = momentum_in_frame(np.asarray(strike.P_world, float), H0)
     T_minus = np.linalg.solve(body.inertia, P)
     R = H0[:3, :3]
     r_c = body.foot(st).contact_point(R)
@@ -237,17 +242,11 @@ def causal_start(run: WalkRun, data, idx: int, *, inertia_scale: float = 1.0, sp
     hip = np.array([0.0, sgn * 0.5 * desc.hip_width, 0.0])
     lift = poses[f"{sw}_foot"][:3, 3] - hip
     sole = desc.locked_body(q, f"{sw}_foot").foot(sw)
+    roll = float(q.get(f"{st}_ankle_roll", 0.0))
     task = StepTask(
-        body,
-        st,
-        sw,
-        y0,
-        step.t_strike,
-        np.zeros(2),
-        _ankle_pitch_axis_in_foot(float(q[f"{st}_ankle_roll"])),
-        np.zeros((2, 6)),
-        1.0,
-    )
+        body, st, sw, y0, strike.t_strike, np.zeros(2), _ankle_pitch_axis_in_foot(roll),
+        np.zeros((2, 6)), 1.0,
+    )  # fmt: skip
     return _Start(
         task,
         H_bp,
@@ -259,7 +258,46 @@ def causal_start(run: WalkRun, data, idx: int, *, inertia_scale: float = 1.0, sp
         w_plus,
         R @ (T_plus[3:] + np.cross(T_plus[:3], body.com)),
         float(imp.energy_before - imp.energy_after),
+        strike,
     )
+
+
+def causal_start(inp: WalkInputs, idx: int, **perturb) -> _Start:
+    """The causal start of step ``idx`` of a walk (:func:`start_from_strike`)."""
+    return start_from_strike(inp, inp.strike(idx), **perturb)
+
+
+def as_inputs(walk_or_inputs) -> WalkInputs:
+    """A :class:`WalkInputs` as it is, a :class:`mujoco_models.walk.WalkRun` through its adapter
+    :func:`validation.walking.inputs.inputs_from_run`."""
+    if isinstance(walk_or_inputs, WalkInputs):
+        return walk_or_inputs
+    if isinstance(walk_or_inputs, WalkRun):
+        return inputs_from_run(walk_or_inputs)
+    raise ValueError(f"expected a WalkInputs or a WalkRun, got {type(walk_or_inputs).__name__}")
+
+
+def make_law(inp: WalkInputs, starts: list[_Start], variant: CausalVariant) -> SwingLaw:
+    """The controller's laws on the reduced state of the steps ``starts`` (:class:`SwingLaw`)."""
+    p = inp.params
+    return SwingLaw(
+        p,
+        inp.model,
+        starts,
+        lag_s=2.0 * p.swing_zeta / p.swing_omega if variant.lag else 0.0,
+        push_gain=p.lock_stiffness if variant.push_off == "servo" else 0.0,
+    )
+
+
+def landing_of(law: SwingLaw, start: _Start, j: int, t_stop: float, y_end) -> np.ndarray:
+    """The landing foot's contact on the floor (xy) where the law puts its sole at the strike:
+    the ellipsoid's support point in the direction of the floor."""
+    _, _, centre, R_s, _, _ = law.swing_world(t_stop, y_end[None], np.array([j]))
+    sole = start.task.body.foot(start.task.landing)
+    a2 = np.asarray(sole.semi_axes, float) ** 2
+    v = R_s[0].T @ np.array([0.0, 0.0, -1.0])
+    u = a2 * v / math.sqrt(float(a2 @ (v * v)))
+    return (centre[0] + R_s[0] @ u)[:2]
 
 
 def _vcom(y: np.ndarray, com_b: np.ndarray) -> np.ndarray:
@@ -271,52 +309,37 @@ def _vcom(y: np.ndarray, com_b: np.ndarray) -> np.ndarray:
 
 
 def predict_causal(
-    run: WalkRun,
+    run: WalkRun | WalkInputs,
     indices,
     variant: CausalVariant = CAUSAL_VARIANTS[0],
     *,
     dt: float = 2e-3,
     **perturb,
 ) -> list[CausalStep]:
-    """Causal one-step predictions of steps ``indices`` of a MuJoCo run (module docstring), all
-    integrated in one batch. ``perturb``: :func:`causal_start`'s perturbations (tests)."""
-    data = mujoco.MjData(run.sim.model)
+    """Causal one-step predictions of steps ``indices`` of a walk (module docstring), all
+    integrated in one batch. ``run``: a :class:`~validation.walking.inputs.WalkInputs` (any robot)
+    or a parametric-biped :class:`~mujoco_models.walk.WalkRun` (adapted by
+    :func:`~validation.walking.inputs.inputs_from_run`). ``perturb``: :func:`start_from_strike`'s
+    perturbations (tests)."""
+    inp = as_inputs(run)
     idx = list(indices)
     if not idx:
         return []
-    for i in idx:
-        if i < 1 or i >= len(run.steps):
-            raise ValueError(
-                f"step {i} has no recorded heel strike (steps 1..{len(run.steps) - 1})"
-            )
-    starts = [causal_start(run, data, i, **perturb) for i in idx]
-    p = run.params
-    law = SwingLaw(
-        p,
-        run.design.description(),
-        starts,
-        lag_s=2.0 * p.swing_zeta / p.swing_omega if variant.lag else 0.0,
-        push_gain=p.lock_stiffness if variant.push_off == "servo" else 0.0,
-    )
-    res = integrate_steps([s.task for s in starts], spin=run.design.spin, dt=dt, law=law)
+    starts = [causal_start(inp, i, **perturb) for i in idx]
+    law = make_law(inp, starts, variant)
+    res = integrate_steps([s.task for s in starts], spin=inp.spin, dt=dt, law=law)
     out = []
     for j, (i, s, r) in enumerate(zip(idx, starts, res, strict=True)):
-        step = run.steps[i]
         landing = np.full(2, np.nan)
         vnext = np.full(3, np.nan)
         if r.y_end is not None:
-            _, _, centre, R_s, _, _ = law.swing_world(r.t_stop, r.y_end[None], np.array([j]))
-            sole = s.task.body.foot(s.task.landing)
-            a2 = np.asarray(sole.semi_axes, float) ** 2
-            v = R_s[0].T @ np.array([0.0, 0.0, -1.0])
-            u = a2 * v / math.sqrt(float(a2 @ (v * v)))  # support point of the ellipsoid
-            landing = (centre[0] + R_s[0] @ u)[:2]
+            landing = landing_of(law, s, j, r.t_stop, r.y_end)
             vnext = _vcom(r.y_end, s.task.body.com)
         out.append(
             CausalStep(
                 index=i,
-                stance=step.stance,
-                t_strike=step.t_strike,
+                stance=s.strike.stance,
+                t_strike=s.strike.t_strike,
                 status=r.status,
                 t_step=r.t_stop if r.y_end is not None else float("nan"),
                 trail=r.trail,

@@ -15,7 +15,9 @@ from pathlib import Path
 import pandas as pd
 
 from validation.figures.walking import (
+    fig_closed_loop,
     fig_fidelity,
+    fig_fidelity_grid,
     fig_headings,
     fig_skill,
     fig_step_errors,
@@ -24,6 +26,7 @@ from validation.figures.walking import (
 )
 from validation.report.section import Check, Section
 
+from .closed_loop import BANDS
 from .compare import comparison_table, geometry_table
 from .study import (
     FREE,
@@ -101,6 +104,11 @@ class _Tables:
     skill: pd.DataFrame
     energy: pd.DataFrame
     turn_geo: pd.DataFrame | None
+    divergence: pd.DataFrame  # closed loop, per case and step
+    bands: pd.DataFrame  # closed loop, per case and metric: first step out of its band
+    attribution: pd.DataFrame  # closed loop: which part of the foot switch breaks
+    grid_points: pd.DataFrame
+    grid_skill: pd.DataFrame
 
     @property
     def one_step_plain(self) -> pd.DataFrame:
@@ -192,6 +200,32 @@ def _tables(study: WalkingStudy) -> _Tables:
         skill,
         _energy_table(fid),
         turn_geo,
+        *_closed_loop_tables(study),
+    )
+
+
+def _closed_loop_tables(study: WalkingStudy):
+    """Per-step divergence and band exits of the closed loop (every case), the attribution, the
+    fidelity grid's point and skill tables."""
+    divs, bands = [], []
+    for name, c in study.cases.items():
+        if c.divergence is not None:
+            divs.append(c.divergence.assign(case=name))
+            for m, b in c.bands.items():
+                bands.append({"case": name, "metric": m, "status": c.closed.status, **b})
+    g = study.grid
+    gs = pd.DataFrame()
+    if g is not None and len(g.skill):
+        gs = g.skill[
+            ["leg_share", "sole_roll_radius_m", "torso_com_height_m", "predictor", "metric",
+             "model", "same_foot", "skill_same_foot", "steps", "steps_failed"]
+        ]  # fmt: skip
+    return (
+        pd.concat(divs, ignore_index=True) if divs else pd.DataFrame(),
+        pd.DataFrame(bands),
+        study.attribution if study.attribution is not None else pd.DataFrame(),
+        g.points if g is not None else pd.DataFrame(),
+        gs,
     )
 
 
@@ -256,7 +290,17 @@ def _section_tables(tabs: _Tables) -> list[tuple[str, pd.DataFrame]]:
         [("Gait geometry on the turn (Eq. 29-30 over a changing heading)", tabs.turn_geo)]
         if tabs.turn_geo is not None
         else []
-    )
+    ) + [
+        ("Closed-loop reduced walker: per-step errors against MuJoCo's step of the same index, "
+         "per case", tabs.divergence),
+        ("Closed-loop walker: first step at which each metric leaves its band (bands and "
+         "reasons in validation/walking/closed_loop.py)", tabs.bands),
+        ("Which assumption of the foot switch breaks: step k+1 from the closed loop's strike "
+         "state with one part taken from MuJoCo", tabs.attribution),
+        ("Fidelity grid (legs x sole roll radius x torso CoM height): points", tabs.grid_points),
+        ("Fidelity grid: causal predictor and closed loop against the same-foot baseline",
+         tabs.grid_skill),
+    ]  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------------
@@ -309,6 +353,22 @@ def _figures(study: WalkingStudy, tabs: _Tables, out: Path, *, strip: bool, say)
                 fig_skill(tabs.skill, out / "walking_skill.png"),
             )
         )
+    divs = {n: c.divergence for n, c in study.cases.items() if c.divergence is not None}
+    if divs:
+        figs.append(
+            (
+                "Closed-loop reduced walker against MuJoCo, per step and case, with the bands",
+                fig_closed_loop(divs, BANDS, out / "walking_closed_loop.png"),
+            )
+        )
+    if len(tabs.grid_skill):
+        figs.append(
+            (
+                "Fidelity grid: skill against the previous same-foot step, per predictor, "
+                "metric and grid point",
+                fig_fidelity_grid(tabs.grid_skill, out / "walking_fidelity_grid.png"),
+            )
+        )
     t_strip = time.perf_counter()
     if strip:
         say("rendering a strip of the gait")
@@ -352,6 +412,12 @@ def _summary(study: WalkingStudy, tabs: _Tables, summ: dict, t_strip: float) -> 
         "skill": tabs.skill.to_dict(orient="records"),
         "impact_energy_hypothesis_2": tabs.energy.to_dict(orient="records"),
         "push_off_models": po.to_dict(orient="records"),
+        "closed_loop": {
+            "bands": tabs.bands.to_dict(orient="records"),
+            "attribution": tabs.attribution.to_dict(orient="records"),
+            "failure_rate": _cl_failure_rate(study),
+        },
+        "fidelity_grid": tabs.grid_points.to_dict(orient="records"),
         "wall_s": {**study.wall, "strip_s": t_strip},
     }
     if study.no_push_off_predictions:
@@ -364,6 +430,17 @@ def _summary(study: WalkingStudy, tabs: _Tables, summ: dict, t_strip: float) -> 
             "gait": gait_summary(study.no_push_off, warmup=study.warmup),
         }
     return summary
+
+
+def _cl_failure_rate(study: WalkingStudy) -> dict:
+    """Closed-loop runs that failed (cases and grid points), never dropped."""
+    runs = [c.closed for c in study.cases.values() if c.closed is not None]
+    if study.grid is not None:
+        runs += [r.closed for r in study.grid.results.values() if r is not None and r.closed]
+    runs = list({id(r): r for r in runs}.values())  # the steady case is also a grid point
+    n_fail = sum(r.failed for r in runs)
+    return {"runs": len(runs), "failed": n_fail, "rate": n_fail / len(runs) if runs else 1.0,
+            "reasons": [r.status for r in runs if r.failed]}  # fmt: skip
 
 
 def _e_ratio(study: WalkingStudy, tabs: _Tables) -> float:
@@ -446,7 +523,42 @@ def _checks(study: WalkingStudy, tabs: _Tables, summ: dict, summary: dict) -> li
             "mm",
         ),
         Check("impact_energy_error_ratio_max_to_min_share", e_ratio, 4.0, ">=", ""),
+    ] + _closed_loop_checks(study, tabs)
+
+
+def _closed_loop_checks(study: WalkingStudy, tabs: _Tables) -> list[Check]:
+    """Closed loop, attribution, the wide sole and the grid. Regression bands are two-sided where
+    a collapse to zero would mean a broken comparison (the closed loop reading MuJoCo's state)."""
+    out = []
+    d = tabs.divergence
+    st = d[(d["case"] == "steady") & (d["steps_from_start"] >= 1)] if len(d) else d
+    v = float(st["step_time_ms"].mean()) if len(st) else float("nan")
+    out += [
+        # measured 50-80 ms from the first foot switch on (the landing leg too steep)
+        Check("closed_loop_steady_step_time_err_mean", v, 120.0, "<=", "ms"),
+        Check("closed_loop_steady_step_time_err_mean_floor", v, 15.0, ">=", "ms"),
+        Check("closed_loop_failure_rate", _cl_failure_rate(study)["rate"], 0.25, "<=", ""),
     ]
+    a = tabs.attribution
+    if len(a) and "step_time_err_ms" in a:
+        e = a.set_index("state at strike k+1")["step_time_err_ms"].abs()
+        out += [
+            Check("attribution_closed_loop_step_time_err", float(e.get("closed loop", float("nan"))),
+                  15.0, ">=", "ms"),
+            Check("attribution_with_mujoco_landing_leg", float(
+                e.get("closed loop, new stance leg from MuJoCo", float("nan"))), 10.0, "<=", "ms"),
+        ]  # fmt: skip
+    gp = tabs.grid_points
+    if len(gp):
+        wide = gp[gp["sole_roll_radius_m"] > 0.2]
+        out += [
+            Check("grid_points_walk", float(gp["walked"].all()), 1.0, ">=", ""),
+            Check("wide_sole_trail_lateral_min", float(wide["trail_lateral_mm"].min()), 10.0,
+                  ">=", "mm"),
+            Check("torso_com_point_walks", float(gp.loc[gp["torso_com_height_m"] > 0,
+                                                        "walked"].all()), 1.0, ">=", ""),
+        ]  # fmt: skip
+    return out
 
 
 def _text(
@@ -513,9 +625,109 @@ def _text(
         "is not an identity of the contacts: rotating every axis by a random 5 deg moves it by "
         "12 mm (`tests/test_walking_prediction.py`), so its 3 mm check (tightened from 10 mm) "
         "can fail. The causal predictor's landing point is the test of the foot placement.\n\n"
+        + _closed_loop_text(study, tabs)
+        + "\n\n"
+        + _grid_text(tabs)
+        + "\n\n"
         f"Runtime: MuJoCo walks {w.get('mujoco_s', 0):.1f} s, reduced predictions "
         f"{w.get('reduced_s', 0):.1f} s, control experiment {w.get('control_s', 0):.1f} s, strip "
-        f"{t_strip:.1f} s, causal predictor and cases {w.get('cases_s', 0):.1f} s."
+        f"{t_strip:.1f} s, causal predictor, closed loop and cases {w.get('cases_s', 0):.1f} s, "
+        f"fidelity grid and attribution {w.get('grid_s', 0):.1f} s. Trimmed for time (issue 11): "
+        "the replay's two extra push-off readings, the no-push-off control run, the input "
+        "replay on every case but the turn, the 10 % share (now a grid point); cases walk 8 + 10 "
+        "steps (the turn 8 + 20, for its 20 deg), closed loops 6 steps (10 on the steady gait), "
+        "grid points 6 + 3 (the 30 % / default / 0 point is the steady case)."
+    )
+
+
+def _exit_text(r) -> str:
+    out = r.first_step_out
+    return "never out" if out is None or out != out else f"out after {r.steps_in_band}"
+
+
+def _closed_loop_text(study: WalkingStudy, tabs: _Tables) -> str:
+    d, b, a = tabs.divergence, tabs.bands, tabs.attribution
+    if not len(d):
+        return ""
+    parts = []
+    for case in dict.fromkeys(d["case"]):
+        dc = d[d["case"] == case]
+        bc = b[b["case"] == case].set_index("metric")
+        exits = ", ".join(
+            f"{m} {_exit_text(r)}"
+            for m, r in bc.iterrows()
+        )
+        parts.append(
+            f"{case} ({len(dc)} steps, {bc['status'].iloc[0]}): step time "
+            f"{dc['step_time_ms'].iloc[0]:.1f} ms at the first step, "
+            f"{dc['step_time_ms'].iloc[1:].mean():.0f} ms mean after; trail "
+            f"{dc['trail_rms_mm'].mean():.0f} mm; post-impact CoM velocity "
+            f"{dc['vcom_post_mm_s'].iloc[1:].mean():.0f} mm/s; steps in band: {exits}"
+        )
+    att = ""
+    if len(a) and "step_time_err_ms" in a:
+        e = a.set_index("state at strike k+1")["step_time_err_ms"]
+        att = (
+            f" Which assumption breaks (step {study.warmup + 1} predicted from the closed loop's "
+            f"strike state, one part at a time from MuJoCo): the closed loop's own state gives "
+            f"{e['closed loop']:+.0f} ms; MuJoCo's momentum "
+            f"{e['closed loop, momentum from MuJoCo']:+.0f} ms, "
+            f"MuJoCo's new swing leg {e['closed loop, new swing leg from MuJoCo']:+.0f} ms, MuJoCo's "
+            f"stance foot pose {e['closed loop, stance foot pose from MuJoCo']:+.0f} ms, but MuJoCo's "
+            f"landing (new stance) leg {e['closed loop, new stance leg from MuJoCo']:+.1f} ms. The "
+            "assumption that breaks is the massless, perfectly tracked swing foot at the laws' "
+            "landing point: the laws, on the reduced model's slower CoM (no push-off energy), put "
+            "the foot ~25-50 mm short, the new stance leg lands steeper and the next step is ~50 "
+            "ms short. The momentum and the re-uprighted torso are not what breaks it."
+        )
+    return (
+        "**Closed-loop reduced walker** (`validation/walking/closed_loop.py`: the same laws drive "
+        "the hybrid reduced model, rolling, Eq. 27 impacts and foot switches, from one MuJoCo "
+        "heel-strike state; each next configuration from the laws' swing pose with the torso "
+        "re-uprighted through the stance hip pitch, the locked body's momentum carried; errors "
+        "against MuJoCo's step of the same index; bands in the code with their reasons): "
+        + "; ".join(parts)
+        + "."
+        + att
+        + " Against persistence the closed loop never wins: it is told only the "
+        "start, the baselines every measured step before k."
+    )
+
+
+def _grid_text(tabs: _Tables) -> str:
+    gp, gs = tabs.grid_points, tabs.grid_skill
+    if not len(gp):
+        return ""
+    wide = gp[gp["sole_roll_radius_m"] > 0.2]
+    c = gs[gs["predictor"].str.startswith("causal")]
+    cl = gs[gs["predictor"] == "closed loop"]
+
+    def mean(t, m, col="model"):
+        return float(t.loc[t["metric"] == m, col].mean())
+
+    by = c.groupby(["torso_com_height_m", "metric"])["model"].mean()
+    return (
+        f"**Fidelity grid** ({len(gp)} points: legs "
+        f"{sorted(gp['leg_share'].unique().tolist())}, sole roll "
+        f"radius b^2/c {sorted(gp['sole_roll_radius_m'].round(3).unique().tolist())} m, torso CoM "
+        f"{sorted(gp['torso_com_height_m'].unique().tolist())} m above the hip axis; "
+        f"{int(gp['walked'].sum())} of {len(gp)} walk). The wide sole's contact trail bends "
+        f"sideways by {wide['trail_lateral_mm'].min():.1f}-{wide['trail_lateral_mm'].max():.1f} "
+        f"mm per step (default sole "
+        f"{gp.loc[gp['sole_roll_radius_m'] < 0.2, 'trail_lateral_mm'].mean():.1f} mm). "
+        f"Causal predictor, mean over the grid: step time {mean(c, 'step_time_ms'):.1f} ms, trail "
+        f"{mean(c, 'trail_rms_mm'):.1f} mm, landing {mean(c, 'landing_mm'):.0f} mm; closed loop: "
+        f"{mean(cl, 'step_time_ms'):.0f} ms, {mean(cl, 'trail_rms_mm'):.0f} mm, "
+        f"{mean(cl, 'landing_mm'):.0f} mm. Where it degrades: the torso CoM above the hip (the "
+        "torso's turning relative to the stance leg now moves mass the locked body does not "
+        f"move): causal trail {by.get((0.0, 'trail_rms_mm'), float('nan')):.1f} -> "
+        f"{by.get((max(gp['torso_com_height_m']), 'trail_rms_mm'), float('nan')):.1f} mm and step "
+        f"time {by.get((0.0, 'step_time_ms'), float('nan')):.1f} -> "
+        f"{by.get((max(gp['torso_com_height_m']), 'step_time_ms'), float('nan')):.1f} ms; the wide "
+        "sole worsens the step time and the post-impact rotation. Persistence (same-foot step) "
+        f"beats the model at {int((gs['skill_same_foot'] <= 0).sum())} of {len(gs)} (point, "
+        f"predictor, metric) cells; the model wins {int((gs['skill_same_foot'] > 0).sum())} "
+        "(the causal step time or post-impact CoM velocity at a few points)."
     )
 
 

@@ -32,7 +32,7 @@ __all__ = [
 ]
 
 
-FRACTIONS = (0.01, 0.1, 0.3)
+FRACTIONS = (0.01, 0.3)  # the 10 % share is in the fidelity grid (validation.walking.fidelity)
 MAIN_FRACTION = 0.3  # the parametric biped's default share: the walking case of the report
 
 ONE_STEP = Variant("one_step", False, "ankle_torque")
@@ -55,6 +55,8 @@ class WalkingStudy:
     no_push_off: WalkRun | None = None
     no_push_off_predictions: list[StepPrediction] = field(default_factory=list)
     cases: dict = field(default_factory=dict)  # name -> validation.walking.cases.CaseResult
+    grid: object = None  # validation.walking.fidelity.FidelityGrid
+    attribution: pd.DataFrame | None = None  # closed_loop.switch_attribution at the warm-up
     wall: dict[str, float] = field(default_factory=dict)
     frames: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
 
@@ -79,16 +81,27 @@ def run_study(
     fidelity_steps: int = 10,
     design: WalkerDesign | None = None,
     params: GaitParams | None = None,
-    control_experiment: bool = True,
+    control_experiment: bool = False,
+    push_off_variants: bool = False,
     cases=("steady", "turn", "push", "speed_change"),
     case_warmup: int = 8,
-    case_steps: int = 20,
+    case_steps: int = 10,
+    turn_steps: int = 20,
+    closed_steps: int = 6,
+    grid: dict | None = None,
+    grid_warmup: int = 6,
+    grid_steps: int = 3,
     progress: Callable[[str], None] | None = None,
 ) -> WalkingStudy:
     """Walk the biped at every leg mass share (``warmup + steps`` heel strikes for the main share,
     ``warmup + fidelity_steps`` for the others) and predict the steps after the warm-up with the
-    reduced model in every variant. ``control_experiment``: also walk the 1 % biped without
-    push-off, to show what limits the reduced model when the legs weigh nothing."""
+    reduced model (input replay). ``control_experiment``: also walk the 1 % biped without
+    push-off; ``push_off_variants``: the replay's two other push-off readings (both off in the
+    report since issue 11: they are input-replay variants, see docs/walking.md). ``cases``: the
+    causal predictor and the closed-loop walker (``closed_steps`` steps) with baselines;
+    ``grid``: the fidelity grid (:mod:`validation.walking.fidelity`, default
+    :data:`~validation.walking.fidelity.SMALL_GRID`, ``None`` in ``grid`` skips it: pass
+    ``{}``)."""
     say = progress or (lambda msg: None)
     design = design or WalkerDesign()
     params = params or GaitParams()
@@ -125,7 +138,7 @@ def run_study(
     P = predict_variants([rl[i] for i in good], [ONE_STEP, ONE_STEP_COMP], first_step=warmup)
     for (j, v), p in P.items():
         preds[(fl[good[j]], v)] = p
-    if len(runs[MAIN_FRACTION].completed_steps) > warmup + 1:
+    if push_off_variants and len(runs[MAIN_FRACTION].completed_steps) > warmup + 1:
         P = predict_variants([runs[MAIN_FRACTION]], list(PUSH_OFF_VARIANTS), first_step=warmup)
         for (_, v), p in P.items():
             preds[(MAIN_FRACTION, v)] = p
@@ -161,7 +174,10 @@ def run_study(
         # the section scores the push-off-free reading only (the servo reading's push-off torque
         # is ~10x MuJoCo's measured one; it is in `testbed walk --json`)
         vs = (CausalVariant("none", True),)
-        study.cases["steady"] = score_run(study.main, first=warmup, name="steady", variants=vs)
+        study.cases["steady"] = score_run(
+            study.main, first=warmup, name="steady", variants=vs, replay=False,
+            closed_steps=max(closed_steps, 10),
+        )  # fmt: skip
         for name in cases:
             if name != "steady":
                 study.cases[name] = run_case(
@@ -169,10 +185,23 @@ def run_study(
                     design=design,
                     params=params,
                     warmup=case_warmup,
-                    steps=case_steps,
+                    steps=turn_steps if name == "turn" else case_steps,
                     variants=vs,
+                    replay=name == "turn",  # the turn's Eq. 29 geometry reads the replay
+                    closed_steps=closed_steps,
                 )
         wall["cases_s"] = time.perf_counter() - t3
+    if grid != {}:
+        from .closed_loop import switch_attribution
+        from .fidelity import DEFAULT_SOLE, run_fidelity_grid
+
+        t4 = time.perf_counter()
+        study.attribution = switch_attribution(study.main, warmup)
+        study.grid = run_fidelity_grid(
+            grid, warmup=grid_warmup, steps=grid_steps, params=params,
+            reuse={(MAIN_FRACTION, DEFAULT_SOLE, 0.0): study.cases.get("steady", study.main)}, progress=say,
+        )  # fmt: skip
+        wall["grid_s"] = time.perf_counter() - t4
     return study
 
 
