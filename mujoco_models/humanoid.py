@@ -76,6 +76,7 @@ def build_humanoid(
     visuals: str = "skeleton",
     drive: JointDrive | None = None,
     keep_joint_dynamics: bool = False,
+    sole=None,
 ) -> SimModel:
     """MuJoCo model of the example-robot-data robot ``name``.
 
@@ -84,13 +85,14 @@ def build_humanoid(
     ``q`` (joint name -> angle, rad; others 0) is the build configuration; ``joints`` the joint
     modes (:mod:`.joints`). With ``soles`` the ellipsoidal soles are attached and the robot starts
     standing on them (lowest sole point on the floor, base level); without, it has no contacts.
+    ``sole`` (a :class:`reduced_model.biped.RobotSole`) replaces the robot's default sole.
     """
     spec_r = robot_spec(name)  # raises with the list of valid robots
     if visuals not in VISUALS:
         raise ValueError(f"unknown visuals {visuals!r}; valid: {list(VISUALS)}")
     prof = get_profile(profile)
     drive = drive or JointDrive()
-    sole = robot_soles(name) if soles else None
+    sole = (sole or robot_soles(name)) if soles else None
 
     spec = mujoco.MjSpec.from_file(str(urdf_path(name)))
     spec.modelname = name

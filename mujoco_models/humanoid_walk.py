@@ -46,7 +46,47 @@ from .humanoid_gait import (
 from .joints import JointDrive
 from .profiles import get_profile
 
-__all__ = ["walk_humanoid", "HumanoidWalkRun", "ROBOTS", "build_walking_humanoid"]
+__all__ = [
+    "walk_humanoid",
+    "HumanoidWalkRun",
+    "HumanoidStrike",
+    "ROBOTS",
+    "build_walking_humanoid",
+    "POST_IMPACT_S",
+]
+
+#: The post-impact sample is taken this long after the strike (three contact time constants, as
+#: the parametric walker's ``StepRecord.post``).
+POST_IMPACT_S = 3e-3
+
+
+@dataclass
+class HumanoidStrike:
+    """MuJoCo's state at heel strike ``index`` (the reduced model's inputs, issue 16).
+
+    ``qpos_pre, qvel_pre``: the last state before the new contact appeared (one timestep before
+    the controller saw it); ``q``: its joint angles (suffix ``_joint`` dropped, name -> rad), the
+    configuration of impact; ``H_w_foot`` (4, 4): the stance foot frame's world pose (the ankle
+    roll link) at ``pre``; ``P_world`` (6,): the total momentum at ``pre``, angular about the world
+    origin then linear (the paper's order), world axes (``subtree_angmom`` and
+    ``subtree_linvel`` of the root). ``qpos_post, qvel_post``: :data:`POST_IMPACT_S` after the
+    strike (``None`` if the run stopped first). ``contact_xy``: MuJoCo's contact point of the new
+    stance sole when the controller saw the strike; ``trail`` (n, 3): ``t, x, y`` of that sole's
+    contact point at every timestep of the step that follows (world)."""
+
+    index: int
+    stance: str
+    t_strike: float
+    q: dict
+    H_w_foot: np.ndarray
+    P_world: np.ndarray
+    qpos_pre: np.ndarray
+    qvel_pre: np.ndarray
+    contact_xy: np.ndarray
+    qpos_post: np.ndarray | None = None
+    qvel_post: np.ndarray | None = None
+    trail: np.ndarray | None = None
+
 
 #: Robots this module can walk, with their build posture.
 ROBOTS = {"g1": G1_STANCE}
@@ -67,6 +107,14 @@ class HumanoidWalkRun:
     wall_s: float = 0.0
     final_qpos: np.ndarray = field(default=None, repr=False)
     trace: pd.DataFrame | None = field(default=None, repr=False)
+    #: strike index (1, 2, ...) -> :class:`HumanoidStrike`
+    strike_states: dict = field(default_factory=dict, repr=False)
+    sim: object = field(default=None, repr=False)
+    frames: list = field(default_factory=list, repr=False)
+    #: the controller's sole-on-floor ankle height (m), the height its swing path comes down to
+    h_ankle: float = float("nan")
+    #: the sole walked on (``None``: the robot's default, :data:`reduced_model.biped.ROBOT_SOLES`)
+    sole: object = None
 
     @property
     def fell(self) -> bool:
@@ -105,8 +153,11 @@ class HumanoidWalkRun:
         }
 
 
-def build_walking_humanoid(robot: str = "g1", *, armature: float = 0.03, timestep: float = 1e-3):
-    """The MuJoCo model walked by :func:`walk_humanoid` (module docstring)."""
+def build_walking_humanoid(
+    robot: str = "g1", *, armature: float = 0.03, timestep: float = 1e-3, sole=None
+):
+    """The MuJoCo model walked by :func:`walk_humanoid` (module docstring); ``sole`` (a
+    :class:`reduced_model.biped.RobotSole`) replaces the robot's default ellipsoidal sole."""
     if robot not in ROBOTS:
         raise ValueError(f"no walking controller for robot {robot!r}; valid: {sorted(ROBOTS)}")
     prof = get_profile("no_spin", timestep=timestep, integrator="implicitfast")
@@ -117,6 +168,7 @@ def build_walking_humanoid(robot: str = "g1", *, armature: float = 0.03, timeste
         profile=prof,
         soles=True,
         drive=JointDrive(kp=100.0, kv=5.0, armature=armature),
+        sole=sole,
     )
 
 
@@ -136,7 +188,9 @@ def walk_humanoid(
     armature: float = 0.03,
     timestep: float = 1e-3,
     sim=None,
+    sole=None,
     record_every: int = 0,
+    frames_every: int = 0,
 ) -> HumanoidWalkRun:
     """Walk ``steps`` steps (heel strikes) from the start state of the module docstring.
 
@@ -150,7 +204,9 @@ def walk_humanoid(
         ``stance_hip_pitch_rms_Nm`` / ``stance_hip_roll_rms_Nm`` (RMS of the stance hip's torso
         torques), ``max_lock_error_rad`` (largest deviation of a locked joint from its lock
         angle, push-off and knee drift included in the lock angle).
-        With ``record_every`` = k > 0, ``run.trace`` samples the state every k MuJoCo steps.
+        With ``record_every`` = k > 0, ``run.trace`` samples the state every k MuJoCo steps; with
+        ``frames_every`` = k > 0, ``run.frames`` holds ``(t, qpos, com)`` every k steps (for
+        rendering). ``run.strike_states``: one :class:`HumanoidStrike` per heel strike.
     Raises:
         ValueError: unknown robot, non-positive ``steps``, bad ``first_stance``.
     """
@@ -162,7 +218,9 @@ def walk_humanoid(
         raise ValueError(f"first_stance must be one of {SIDES}, got {first_stance!r}")
     params = params or HumanoidGaitParams()
     wall0 = time.perf_counter()
-    sim = sim or build_walking_humanoid(robot, armature=armature, timestep=timestep)
+    if sim is not None and sole is not None:
+        raise ValueError("give either sim or sole, not both (the sole is part of the model)")
+    sim = sim or build_walking_humanoid(robot, armature=armature, timestep=timestep, sole=sole)
     m = sim.model
     d = sim.make_data()
     ik = LegIK(robot)
@@ -201,11 +259,24 @@ def walk_humanoid(
     locked = ctl.locked_actuators()
     trace: list[dict] = []
     acc_steps = 0
+    geom = ctl.foot_geom
+    states: dict[int, HumanoidStrike] = {}
+    pre = (d.qpos.copy(), d.qvel.copy())
+    trail: list[tuple] = []
+    post_due: HumanoidStrike | None = None
+    frames: list[tuple] = []
+    names = [m.joint(int(m.actuator_trnid[i, 0])).name.removesuffix("_joint") for i in range(m.nu)]
     while n_strikes < steps:
         struck = ctl.control(d)
         if struck is not None:
             n_strikes += 1
             strikes.append(sample(struck))
+            if n_strikes - 1 in states:
+                states[n_strikes - 1].trail = np.array(trail, float).reshape(-1, 3)
+            states[n_strikes] = post_due = _strike_state(
+                sim, d, pre, n_strikes, struck, names, ctl.qadr, foot_body[struck], geom[struck]
+            )
+            trail = []
             a, b = strikes[-2], strikes[-1]
             dxy = b["foot_xy"] - a["foot_xy"]
             period = b["t"] - a["t"]
@@ -234,7 +305,16 @@ def walk_humanoid(
             locked = ctl.locked_actuators()
             if n_strikes >= steps:
                 break
+        pre = (d.qpos.copy(), d.qvel.copy())
         mujoco.mj_step(m, d)
+        c = _contact_xy(d, geom[ctl.stance])
+        if c is not None:
+            trail.append((float(d.time), c[0], c[1]))
+        if post_due is not None and d.time >= post_due.t_strike + POST_IMPACT_S - 1e-9:
+            post_due.qpos_post, post_due.qvel_post = d.qpos.copy(), d.qvel.copy()
+            post_due = None
+        if frames_every and acc_steps % frames_every == 0:
+            frames.append((float(d.time), d.qpos.copy(), d.subtree_com[base].copy()))
         if record_every and len(trace) * record_every <= acc_steps:
             trace.append(_trace_row(d, ctl, base))
         acc_steps += 1
@@ -270,6 +350,47 @@ def walk_humanoid(
         wall_s=time.perf_counter() - wall0,
         final_qpos=d.qpos.copy(),
         trace=pd.DataFrame(trace) if record_every else None,
+        strike_states=states,
+        sim=sim,
+        frames=frames,
+        h_ankle=ctl.h_ankle,
+        sole=sole,
+    )
+
+
+def _contact_xy(d, geom: int):
+    """Mean floor position (xy) of the contacts of sole ``geom`` (``None`` if it has none)."""
+    pts = [
+        d.contact[i].pos[:2]
+        for i in range(d.ncon)
+        if (d.contact[i].geom[0] == geom or d.contact[i].geom[1] == geom) and d.contact[i].dist < 0
+    ]
+    return np.mean(pts, axis=0) if pts else None
+
+
+def _strike_state(sim, d, pre, index, stance, names, qadr, foot_body, geom) -> HumanoidStrike:
+    """The :class:`HumanoidStrike` of a strike seen at ``d``, its ``pre`` state one step before."""
+    m = sim.model
+    dp = mujoco.MjData(m)
+    dp.qpos[:], dp.qvel[:] = pre
+    mujoco.mj_forward(m, dp)
+    mujoco.mj_subtreeVel(m, dp)
+    b = sim.base_id
+    p = m.body_subtreemass[b] * dp.subtree_linvel[b]
+    L = dp.subtree_angmom[b] + np.cross(dp.subtree_com[b], p)
+    H = np.eye(4)
+    H[:3, :3], H[:3, 3] = dp.xmat[foot_body].reshape(3, 3), dp.xpos[foot_body]
+    c = _contact_xy(d, geom)
+    return HumanoidStrike(
+        index=index,
+        stance=stance,
+        t_strike=float(d.time),
+        q={n: float(dp.qpos[a]) for n, a in zip(names, qadr, strict=True)},
+        H_w_foot=H,
+        P_world=np.concatenate([L, p]),
+        qpos_pre=pre[0].copy(),
+        qvel_pre=pre[1].copy(),
+        contact_xy=np.asarray(c if c is not None else H[:2, 3], float),
     )
 
 

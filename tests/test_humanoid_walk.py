@@ -114,3 +114,108 @@ def test_testbed_walk_robot_g1_writes_its_step_table(tmp_path, capsys):
     assert rc == 0 and out["stop"] == "completed" and out["steps"] == 4
     table = pd.read_csv(tmp_path / "walk_g1_steps.csv")
     assert len(table) == 4 and set(table["stance_foot"]) == {"left", "right"}
+
+
+# --- issue 16 items 2-4: G1's reduced model ------------------------------------------------------
+
+REDUCED_STEPS = 12
+
+
+@pytest.fixture(scope="module")
+def reduced_walk(g1_sim):
+    return walk_humanoid("g1", steps=REDUCED_STEPS, sim=g1_sim)
+
+
+def test_strike_state_momentum_against_mass_matrix(reduced_walk, g1_sim):
+    """The recorded linear momentum equals m v_com from an independent route: MuJoCo's mass
+    matrix row sums over the free joint's linear dofs (``M v`` projected on translations)."""
+    h = reduced_walk.strike_states[5]
+    m = g1_sim.model
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = h.qpos_pre, h.qvel_pre
+    mujoco.mj_forward(m, d)
+    Mv = np.zeros(m.nv)
+    mujoco.mj_mulM(m, d, Mv, d.qvel)
+    a = g1_sim.free_dof_adr
+    R = d.xmat[g1_sim.base_id].reshape(3, 3)
+    # free joint: linear dofs in world axes -> (M v)[lin] is the total linear momentum
+    np.testing.assert_allclose(h.P_world[3:], Mv[a : a + 3], rtol=1e-9, atol=1e-9)
+    assert R.shape == (3, 3)
+
+
+def test_locked_inertia_mass_and_com_match_mujoco(reduced_walk, g1_sim):
+    """Eq. 2 on pinocchio's model at the strike posture, in the stance foot frame, has MuJoCo's
+    total mass and puts the CoM where MuJoCo's subtree_com is (independent kinematics)."""
+    from validation.walking.humanoid_inputs import inputs_from_humanoid_run
+
+    inp = inputs_from_humanoid_run(reduced_walk)
+    s = inp.strike(6)
+    body = inp.model.locked_body(s.q, f"{s.stance}_foot")
+    m = g1_sim.model
+    d = mujoco.MjData(m)
+    h = reduced_walk.strike_states[6]
+    d.qpos[:], d.qvel[:] = h.qpos_pre, h.qvel_pre
+    mujoco.mj_forward(m, d)
+    assert body.mass == pytest.approx(m.body_subtreemass[g1_sim.base_id], rel=1e-9)
+    com_w = s.H_w_foot[:3, :3] @ body.com + s.H_w_foot[:3, 3]
+    np.testing.assert_allclose(com_w, d.subtree_com[g1_sim.base_id], atol=1e-6)
+
+
+def test_causal_predictor_and_wrong_inertia(reduced_walk):
+    """The shared causal predictor on G1 predicts every step (step time within 40 ms of MuJoCo's),
+    and a wrong locked inertia (every body's rotational inertia x3) moves the metrics."""
+    from validation.walking.humanoid_inputs import HumanoidModel, compare_humanoid
+
+    a = compare_humanoid(reduced_walk, first=3, closed_first=4, closed_steps=2)
+    b = compare_humanoid(
+        reduced_walk, first=3, closed_first=4, closed_steps=2,
+        model=HumanoidModel("g1", inertia_scale=3.0),
+    )  # fmt: skip
+    ka, kb = a["skill"].set_index("metric"), b["skill"].set_index("metric")
+    assert ka["steps_failed"].max() == 0
+    assert 0.0 < ka.loc["step_time_ms", "model"] < 40.0
+    moved = (kb["model"] - ka["model"]).abs() / ka["model"]
+    # Eq. 27 and the rolling both see the inertia: the post-impact CoM velocity and the trail move
+    assert moved["vcom_post_mm_s"] > 0.05, moved
+    assert moved["trail_rms_mm"] > 0.05, moved
+    assert (b["energy"]["eq27_J"] - a["energy"]["eq27_J"]).abs().mean() > 0.01
+
+
+def test_hypothesis_2_readings_bracket_mujoco(reduced_walk):
+    """Eq. 27 on the locked inertia is a lower reading, 'every joint locks' an upper one: MuJoCo's
+    loss lies between them at every strike (measured: 0.65 / 0.97 / 1.48 J)."""
+    from validation.walking.humanoid_inputs import compare_humanoid
+
+    e = compare_humanoid(reduced_walk, closed_steps=1)["energy"]
+    assert len(e) >= 6
+    assert (e["eq27_J"] < e["mujoco_all_J"]).all(), e
+    assert (e["mujoco_all_J"] < e["all_joints_lock_J"]).all(), e
+
+
+def test_g1_walk_study_points_reach_the_walk_and_its_reduced_model():
+    """The bundled g1_walk study: every point is the case with the study's values, validated by
+    the case's schema; the swept speed command and sole width reach both models."""
+    from validation.studies.points import run_point
+    from validation.studies.spec import load_study
+
+    study = load_study("g1_walk", size="report")
+    pts = {(p.params["validation.v_des"], tuple(p.params["validation.sole_semi_axes"])): p
+           for p in study.points}  # fmt: skip
+    assert len(pts) == 4
+
+    def run(key):
+        p = pts[key]
+        row = run_point({"id": p.id, "point": study.point, "data": p.data, "source": "g1_walk"})
+        assert row["status"] == "ok", row["error"]
+        return row
+
+    slow, fast, wide = (
+        run((0.4, (0.1, 0.04, 0.02))),
+        run((0.6, (0.1, 0.04, 0.02))),
+        run((0.4, (0.1, 0.06, 0.02))),
+    )
+    for r in (slow, fast, wide):
+        assert r["fell"] == 0.0 and np.isfinite(r["landing_mm_model"]) and r["mujoco_all_J"] > 0
+    assert fast["speed_m_s"] > slow["speed_m_s"]  # the speed command reaches the walk
+    assert wide["eq27_J"] != slow["eq27_J"]  # the sole reaches the reduced model's impact
+    assert wide["step_width_m"] != slow["step_width_m"]  # ... and MuJoCo's walk

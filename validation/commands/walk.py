@@ -271,10 +271,29 @@ def _walk_humanoid(args, out: Path) -> int:
     run_ = walk_humanoid(args.robot, steps=args.warmup + args.steps)
     run_.steps.to_csv(out / f"walk_{args.robot}_steps.csv", index=False)
     summ = {"robot": args.robot, "stop": run_.stop, "t_stop_s": run_.t_stop_s, **run_.summary()}
+    if len(run_.strike_states) > args.warmup + 2:
+        from validation.walking.humanoid_inputs import compare_humanoid
+
+        cmp = compare_humanoid(run_, first=args.warmup, closed_first=args.warmup, closed_steps=10)
+        for name in ("skill", "energy", "geometry", "closed_loop"):
+            cmp[name].to_csv(out / f"walk_{args.robot}_reduced_{name}.csv", index=False)
+        summ["prediction_skill"] = cmp["skill"].to_dict(orient="records")
+        summ["impact_energy_mean_J"] = {
+            c: float(cmp["energy"][c].mean())
+            for c in ("eq27_J", "all_joints_lock_J", "mujoco_all_J")
+        }
+        summ["closed_loop_status"] = cmp["closed_status"]
     if args.json:
         print(json.dumps(summ, indent=2, default=float))
     else:
         for k, v in summ.items():
+            if k == "prediction_skill":
+                for r in v:
+                    print(
+                        f"  {r['metric']:16s} model {r['model']:9.3g}  same-foot "
+                        f"{r['same_foot']:9.3g}  skill {r['skill_same_foot']:+.2f}"
+                    )
+                continue
             print(f"{k:28s} {v:.6g}" if isinstance(v, float) else f"{k:28s} {v}")
         print(f"step table: {out / f'walk_{args.robot}_steps.csv'}")
     return 1 if run_.fell else 0

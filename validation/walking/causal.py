@@ -278,13 +278,16 @@ def as_inputs(walk_or_inputs) -> WalkInputs:
 
 
 def make_law(inp: WalkInputs, starts: list[_Start], variant: CausalVariant) -> SwingLaw:
-    """The controller's laws on the reduced state of the steps ``starts`` (:class:`SwingLaw`)."""
+    """The controller's laws on the reduced state of the steps ``starts``: ``inp.laws`` (a class
+    with :class:`SwingLaw`'s signature), the parametric biped's :class:`SwingLaw` by default."""
     p = inp.params
-    return SwingLaw(
+    laws = SwingLaw if inp.laws is None else inp.laws
+    zeta = getattr(p, "swing_zeta", 1.0)  # a controller without the parameter: critical damping
+    return laws(
         p,
         inp.model,
         starts,
-        lag_s=2.0 * p.swing_zeta / p.swing_omega if variant.lag else 0.0,
+        lag_s=2.0 * zeta / p.swing_omega if variant.lag else 0.0,
         push_gain=p.lock_stiffness if variant.push_off == "servo" else 0.0,
     )
 

@@ -8,8 +8,12 @@ bands of the checks are regression bands around the values measured when the con
 tuned (module docstring of :mod:`mujoco_models.humanoid_walk`), two-sided where a collapse would
 mean a broken measurement.
 
-The reduced model of G1's steps (its locked inertia at each heel strike, the causal predictor of
-:mod:`validation.walking.causal`) is not part of this section yet.
+The reduced model of G1's steps (issue 16, items 2-4;
+:func:`validation.walking.humanoid_inputs.compare_humanoid`):
+the whole robot locked at each heel-strike posture (Eq. 2), the sole ellipsoid as its foot, the
+shared causal predictor and closed loop with G1's own laws, baselines and skill, hypothesis 2 in
+both readings, Eq. 29-31; and the same metrics for the parametric biped (30 % legs, causal
+predictor, push-off ``none``) side by side.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..figures.style import new_figure, save
 from ..report.section import Check, Section
@@ -54,13 +59,114 @@ def _figure(steps, path: Path) -> Path:
     return save(fig, path)
 
 
+BIPED_WARMUP, BIPED_STEPS = 8, 12
+
+
+def _biped_comparison() -> dict:
+    """The parametric biped's causal predictor on the same metrics (default design, 30 % legs)."""
+    from mujoco_models.gait_controller import GaitParams
+    from mujoco_models.walk import walk
+    from mujoco_models.walker import WalkerDesign
+
+    from .causal import CAUSAL_VARIANTS, predict_causal
+    from .humanoid_inputs import gait_geometry_table, impact_energy_rows
+    from .inputs import inputs_from_run
+    from .skill import measured_steps, predicted_local, skill_table, step_errors
+
+    run = walk(WalkerDesign(), GaitParams(), steps=BIPED_WARMUP + BIPED_STEPS)
+    idx = list(range(BIPED_WARMUP, len(run.steps) - 1))
+    inp = inputs_from_run(run)
+    meas = measured_steps(run, idx)
+    preds = predict_causal(inp, idx, CAUSAL_VARIANTS[1])
+    pl = {p.index: predicted_local(p, meas[p.index]) for p in preds if p.index in meas
+          and np.isfinite(p.t_step)}  # fmt: skip
+    err = step_errors(pl, meas, idx)
+
+    def pre_post(k):
+        st = run.steps[k]
+        if st.post is None:
+            return None
+        return (st.pre.qpos, st.pre.qvel), (st.post.qpos, st.post.qvel)
+
+    com = {st.index: st.pre.com for st in run.steps if st.pre is not None}
+    contacts = {st.index: np.asarray(st.contact_strike[:2], float) for st in run.steps
+                if st.contact_strike is not None}  # fmt: skip
+    return {
+        "skill": skill_table(err, predictor="causal", case="biped"),
+        "energy": impact_energy_rows(run.sim, inp, preds, pre_post),
+        "geometry": gait_geometry_table(preds, com, contacts),
+        "step_length_m": float(
+            np.mean([contacts[k + 1][0] - contacts[k][0] for k in idx if k + 1 in contacts])
+        ),
+    }
+
+
+def side_by_side(g1: dict, biped: dict) -> pd.DataFrame:
+    """One row per metric: model error and the previous same-foot baseline's with the skill, for
+    the biped and for G1; then the impact energy readings and Eq. 29-31."""
+    rows = []
+    for _, a in biped["skill"].iterrows():
+        b = g1["skill"].set_index("metric").loc[a["metric"]]
+        rows.append({
+            "metric": a["metric"],
+            "biped_model": a["model"], "biped_same_foot": a["same_foot"],
+            "biped_skill": a["skill_same_foot"],
+            "g1_model": b["model"], "g1_same_foot": b["same_foot"], "g1_skill": b["skill_same_foot"],
+        })  # fmt: skip
+    for col in ("eq27_J", "all_joints_lock_J", "mujoco_all_J", "ke_not_locked_share"):
+        rows.append({"metric": f"impact {col}", "biped_model": biped["energy"][col].mean(),
+                     "g1_model": g1["energy"][col].mean()})  # fmt: skip
+    for col, name in (("err29_deg", "Eq. 29 heading error max abs (deg)"),
+                      ("err30_deg", "Eq. 30 heading error max abs (deg)")):  # fmt: skip
+        rows.append({"metric": name, "biped_model": np.nanmax(np.abs(biped["geometry"][col])),
+                     "g1_model": np.nanmax(np.abs(g1["geometry"][col]))})  # fmt: skip
+    for d in (biped, g1):
+        g = d["geometry"]
+        rows_eq31 = np.nanmean(np.abs(g["step_length_m"] - g["step_length_mj_m"]))
+        d["eq31_err_m"] = float(rows_eq31)
+    rows.append(
+        {
+            "metric": "Eq. 31 step length error mean abs (mm)",
+            "biped_model": 1e3 * biped["eq31_err_m"],
+            "g1_model": 1e3 * g1["eq31_err_m"],
+        }
+    )
+    return pd.DataFrame(rows)
+
+
+def _strip(run, path: Path, *, first: int = 12, n_frames: int = 8, w=240, h=320) -> Path:
+    """Side-view pictures of G1 over two steps from strike ``first`` (``run.frames``)."""
+    from PIL import Image, ImageDraw
+
+    from mujoco_models.render import CameraRenderer
+
+    t0, t1 = run.strike_states[first].t_strike, run.strike_states[first + 2].t_strike
+    ft = np.array([f[0] for f in run.frames])
+    imgs = []
+    with CameraRenderer(run.sim, w, h) as cam:
+        for t in np.linspace(t0, t1, n_frames):
+            i = int(np.argmin(np.abs(ft - t)))
+            look = np.array([run.frames[i][2][0], run.frames[i][2][1], 0.5])
+            img = Image.fromarray(cam.render_qpos(run.frames[i][1], look))
+            ImageDraw.Draw(img).text((6, 6), f"t = {run.frames[i][0] - t0:.2f} s", fill=(255,) * 3)
+            imgs.append(img)
+    strip = Image.new("RGB", (w * len(imgs), h), (255, 255, 255))
+    for k, im in enumerate(imgs):
+        strip.paste(im, (k * w, 0))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    strip.save(path)
+    return path
+
+
 def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=None) -> Section:
     """Walk G1 ``steps`` steps and report its gait."""
     from mujoco_models.humanoid_walk import walk_humanoid
 
     say = progress or (lambda m: None)
     t0 = time.perf_counter()
-    run = walk_humanoid("g1", steps=steps)
+    from .humanoid_inputs import compare_humanoid
+
+    run = walk_humanoid("g1", steps=steps, frames_every=33)
     say(f"G1: {len(run.steps)} steps, stop {run.stop} at t = {run.t_stop_s:.2f} s")
     s = run.summary()
     sec = Section(key="g1_walking", title="Unitree G1 walking in MuJoCo on ellipsoidal soles")
@@ -84,6 +190,52 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
         Check("heading_drift_abs", abs(s.get("heading_drift_deg", np.nan)), 3.0, "<=", "deg"),
         Check("stance_lock_effort_rms", s.get("stance_effort_rms_Nm", np.nan), 1.0, ">=", "N m"),
     ]
+    cmp = compare_humanoid(run) if len(run.strike_states) > 8 else None
+    if cmp is not None:
+        say("G1: reduced model compared; biped side by side")
+        biped = _biped_comparison()
+        sbs = side_by_side(cmp, biped)
+        sec.tables.append(("Reduced model, biped (30 % legs) vs G1, metric by metric "
+                           "(causal predictor, push-off none; baseline: previous same-foot step; "
+                           "skill = 1 - e_model / e_baseline)", sbs))  # fmt: skip
+        sec.tables.append(("G1 causal predictor: skill per metric and baseline", cmp["skill"]))
+        sec.tables.append(("G1 impact energy per strike, both readings of hypothesis 2",
+                           cmp["energy"]))  # fmt: skip
+        sec.tables.append(("G1 gait geometry (Eq. 29-31) from the predicted rolling axes",
+                           cmp["geometry"]))  # fmt: skip
+        sec.tables.append(("G1 closed loop, per-step errors", cmp["closed_loop"]))
+        sk = cmp["skill"].set_index("metric")
+        en = cmp["energy"]
+        geo = cmp["geometry"]
+        sec.summary["reduced"] = {
+            "skill": cmp["skill"].to_dict(orient="records"),
+            "side_by_side": sbs.to_dict(orient="records"),
+            "closed_loop_status": cmp["closed_status"],
+        }
+        sec.checks += [
+            # two-sided: a collapse to 0 means the prediction copies the measurement
+            Check("g1_step_time_err", sk.loc["step_time_ms", "model"], 0.5, ">=", "ms"),
+            Check("g1_step_time_err_upper", sk.loc["step_time_ms", "model"], 40.0, "<=", "ms"),
+            Check("g1_landing_err", sk.loc["landing_mm", "model"], 5.0, ">=", "mm"),
+            Check("g1_landing_err_upper", sk.loc["landing_mm", "model"], 150.0, "<=", "mm"),
+            Check("g1_trail_err_upper", sk.loc["trail_rms_mm", "model"], 40.0, "<=", "mm"),
+            Check("g1_causal_failed_steps", float(sk["steps_failed"].max()), 0.0, "<=", "steps"),
+            # hypothesis 2: Eq. 27 below MuJoCo's loss, the all-joints-lock reading above it
+            Check(
+                "g1_eq27_below_mujoco",
+                float((en["mujoco_all_J"] - en["eq27_J"]).mean()),
+                0.0,
+                ">=",
+                "J",
+            ),  # fmt: skip
+            Check(
+                "g1_ke_not_locked_share", float(en["ke_not_locked_share"].mean()), 0.02, ">=", ""
+            ),  # fmt: skip
+            Check("g1_eq29_err_max", float(np.nanmax(np.abs(geo["err29_deg"]))), 5.0, "<=", "deg"),
+        ]
+        if fig_dir is not None and run.frames and 14 in run.strike_states:
+            sec.figures.append(("G1 walking in MuJoCo: two steps from heel strike 12 (side view)",
+                                _strip(run, Path(fig_dir) / "g1_walking_strip.png")))  # fmt: skip
     if run.fell:
         verdict = f"G1 fell ({run.stop}) at t = {run.t_stop_s:.2f} s after {len(run.steps)} steps."
     else:
@@ -101,8 +253,32 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
         "the stance hip's pitch and roll hold the upper body upright (locking the hip roll too "
         "makes G1 fall after 3 steps, so hypothesis 2's 'locked stance leg' holds for G1 only "
         "below the hip); swing-foot placement by the capture point sideways and a Raibert law "
-        "forward, joint targets from inverse kinematics on G1's own pinocchio model. The reduced "
-        "model of G1's steps is not compared yet."
+        "forward, joint targets from inverse kinematics on G1's own pinocchio model."
     )
+    if cmp is not None:
+        b = sbs.set_index("metric")
+        sec.text += (
+            " **Reduced model of G1** (whole robot locked at each strike posture by Eq. 2, the sole "
+            "ellipsoid, the shared causal predictor with G1's laws; table 'biped vs G1'). Where it "
+            f"holds: the gait geometry, i.e. the walking direction (Eq. 29 within "
+            f"{b.loc['Eq. 29 heading error max abs (deg)', 'g1_model']:.1f} deg) and the step "
+            f"length from Eq. 31 ({b.loc['Eq. 31 step length error mean abs (mm)', 'g1_model']:.1f}"
+            " mm), survives a real mass distribution; the step time is off by "
+            f"{b.loc['step_time_ms', 'g1_model']:.1f} ms (the biped's "
+            f"{b.loc['step_time_ms', 'biped_model']:.1f} ms). Where it does not: the "
+            f"contact trail ({b.loc['trail_rms_mm', 'g1_model']:.1f} mm against the biped's "
+            f"{b.loc['trail_rms_mm', 'biped_model']:.1f}), the post-impact CoM velocity "
+            f"({b.loc['vcom_post_mm_s', 'g1_model']:.0f} against "
+            f"{b.loc['vcom_post_mm_s', 'biped_model']:.0f} mm/s) and the stance shank's rotation "
+            f"after impact ({b.loc['w_post_mrad_s', 'g1_model']:.0f} mrad/s): G1's upper body turns "
+            "about the stance hip (pitch and roll are servoed, not locked), so the whole robot is "
+            "not one rigid body during the step. Persistence beats the model on every metric for "
+            "both robots (negative skill), as on the biped's steady gait. Hypothesis 2: Eq. 27 on "
+            f"the locked inertia {b.loc['impact eq27_J', 'g1_model']:.2f} J, every joint locking "
+            f"{b.loc['impact all_joints_lock_J', 'g1_model']:.2f} J, MuJoCo "
+            f"{b.loc['impact mujoco_all_J', 'g1_model']:.2f} J per strike: MuJoCo lies between the "
+            "two readings (the biped's is near the second). Closed loop: "
+            f"{cmp['closed_status']}, its errors grow from the first step (table)."
+        )
     sec.wall_s = time.perf_counter() - t0
     return sec

@@ -15,14 +15,18 @@ A walk (any robot's, any simulator's) hands the reduced model a :class:`WalkInpu
 * ``params``: the controller laws' parameters (:class:`mujoco_models.gait_controller.GaitParams`,
   read by :mod:`mujoco_models.gait_laws`).
 * ``spin``: the reduced model's spin mode (``"no_spin"`` for a sole with torsional friction).
+* ``laws`` (optional): the class of the controller's laws on the reduced state, constructed as
+  ``laws(params, model, starts, lag_s=..., push_gain=...)`` (:class:`validation.walking.causal.SwingLaw`'s
+  signature and methods); ``None`` is the parametric biped's (:mod:`mujoco_models.gait_laws`,
+  :class:`~validation.walking.causal.SwingLaw` itself). The predictor is shared; the laws are a
+  parameter (G1's: :class:`validation.walking.humanoid_inputs.HumanoidSwingLaw`).
 * ``strikes``: one :class:`StrikeState` per heel strike: the stance foot, the time, the joint
   angles at the configuration of impact, the stance foot's world pose and the total momentum just
   before the strike. Nothing after the strike.
 
-A G1 adapter builds the same record from its run (``mujoco_models/humanoid_walk.py``): a
-:class:`WalkerModel` over its pinocchio model, its leg IK as :class:`LegKinematics`, its gait
-parameters mapped onto ``GaitParams``'s laws, and its heel-strike states.
-:func:`inputs_from_run` is the parametric biped's adapter.
+:func:`inputs_from_run` is the parametric biped's adapter; G1's is
+:func:`validation.walking.humanoid_inputs.inputs_from_humanoid_run` (a :class:`WalkerModel` over
+its pinocchio model, its leg IK as :class:`LegKinematics`, its own laws, its heel-strike states).
 """
 
 from __future__ import annotations
@@ -133,6 +137,7 @@ class WalkInputs:
     params: object  # GaitParams (the laws' parameters)
     spin: str
     strikes: dict  # index -> StrikeState
+    laws: object = None  # the laws' class (module docstring); None: the parametric biped's
 
     def strike(self, index: int) -> StrikeState:
         try:

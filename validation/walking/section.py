@@ -653,10 +653,7 @@ def _closed_loop_text(study: WalkingStudy, tabs: _Tables) -> str:
     for case in dict.fromkeys(d["case"]):
         dc = d[d["case"] == case]
         bc = b[b["case"] == case].set_index("metric")
-        exits = ", ".join(
-            f"{m} {_exit_text(r)}"
-            for m, r in bc.iterrows()
-        )
+        exits = ", ".join(f"{m} {_exit_text(r)}" for m, r in bc.iterrows())
         parts.append(
             f"{case} ({len(dc)} steps, {bc['status'].iloc[0]}): step time "
             f"{dc['step_time_ms'].iloc[0]:.1f} ms at the first step, "

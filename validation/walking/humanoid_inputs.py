@@ -1,0 +1,462 @@
+"""G1's adapter to the reduced walking model (issue 16, item 2): its walk as a :class:`WalkInputs`,
+and the measured side of its steps in the format of :mod:`validation.walking.skill`.
+
+* :class:`HumanoidModel` (a :class:`~validation.walking.inputs.WalkerModel`): the whole robot
+  locked at a strike posture (Eq. 2 over every body of its pinocchio model,
+  :func:`reduced_model.robots.locked_inertia_eq2`) in the stance foot frame (the ankle roll link,
+  the frame the sole is attached to), with both soles (:func:`reduced_model.biped.robot_soles`);
+  segment poses in the pelvis frame from pinocchio's forward kinematics (base at the identity).
+* :class:`HumanoidLegs` (a :class:`~validation.walking.inputs.LegKinematics`): the controller's
+  damped least-squares IK (:class:`mujoco_models.humanoid_gait.LegIK`), iterated to convergence.
+* :class:`HumanoidSwingLaw`: the causal predictor's swing law with G1's laws
+  (:func:`mujoco_models.humanoid_gait.landing_point`, :func:`~mujoco_models.humanoid_gait.swing_ankle_world`,
+  :func:`~mujoco_models.humanoid_gait.swing_foot_rotation`, the functions the MuJoCo controller
+  calls) on the reduced state: ``omega_0 = sqrt(g / z_com)`` of the reduced CoM, the minimum width
+  beside the reduced stance ankle, the ankle height in the world. The rest (rolling state,
+  pelvis pose, push-off) is :class:`~validation.walking.causal.SwingLaw`'s.
+* :func:`inputs_from_humanoid_run`: the strikes recorded by
+  :func:`mujoco_models.humanoid_walk.walk_humanoid` (:class:`~mujoco_models.humanoid_walk.HumanoidStrike`)
+  as :class:`~validation.walking.inputs.StrikeState`.
+* :func:`measured_humanoid_steps`: MuJoCo's quantities of each step in the step's frame (as
+  :func:`validation.walking.skill.measured_steps` for the biped): step time, contact trail,
+  landing contact, CoM velocity before the next strike and 3 ms after the impact, the stance
+  shank's (knee link's) angular velocity 3 ms after the impact.
+* :func:`impact_energy_table`: hypothesis 2 in both readings against MuJoCo's kinetic and
+  potential energy before and after the impact window.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+
+from mujoco_models import humanoid_gait as HG
+from reduced_model import _batch as B
+from reduced_model.biped import robot_soles
+from reduced_model.body import GRAVITY, RigidBody
+from reduced_model.robot_catalog import load_robot
+from reduced_model.robots import locked_inertia_eq2
+from reduced_model.spatial import inverse_pose
+
+from .causal import SwingLaw
+from .inputs import StrikeState, WalkInputs, momentum_in_frame
+from .skill import _local, _rot2, _rot3
+
+__all__ = [
+    "HumanoidModel",
+    "HumanoidLegs",
+    "HumanoidSwingLaw",
+    "inputs_from_humanoid_run",
+    "measured_humanoid_steps",
+    "impact_energy_table",
+]
+
+_SIDES = ("left", "right")
+
+
+class HumanoidModel:
+    """:class:`~validation.walking.inputs.WalkerModel` of an example-robot-data humanoid (module
+    docstring). ``q``: joint name without ``_joint`` -> rad; joints not given stay at the
+    controller's build posture. ``inertia_scale`` scales every body's rotational inertia about
+    its own CoM (a wrong inertia, for the perturbation test; 1 is the robot's). ``sole``: the
+    :class:`reduced_model.biped.RobotSole` walked on (default: the robot's)."""
+
+    def __init__(self, robot: str = "g1", *, inertia_scale: float = 1.0, sole=None):
+        self.robot = load_robot(robot)
+        self.name = robot
+        self.inertia_scale = float(inertia_scale)
+        m = self.robot.model
+        self.foot_frame = dict(zip(_SIDES, self.robot.foot_frames, strict=True))
+        self.sole = sole or robot_soles(robot)
+        self._iq = {
+            m.names[j].removesuffix("_joint"): m.joints[j].idx_q
+            for j in range(2, m.njoints)  # 0: universe, 1: free flyer
+        }
+        hip = {
+            s: m.jointPlacements[self.robot.joint_id(f"{s}_hip_pitch_joint")].translation
+            for s in _SIDES
+        }
+        knee = m.jointPlacements[self.robot.joint_id("left_knee_joint")].translation
+        ankle = m.jointPlacements[self.robot.joint_id("left_ankle_pitch_joint")].translation
+        self.hip_width = float(hip["left"][1] - hip["right"][1])
+        self.thigh_length = float(np.linalg.norm(knee))
+        self.shank_length = float(np.linalg.norm(ankle))
+        from mujoco_models.humanoid_walk import ROBOTS
+
+        self.build = {k.removesuffix("_joint"): v for k, v in ROBOTS[robot].items()}
+        poses = self.segment_poses({})
+        H = poses["left_foot"]
+        foot = self.sole.foot("left")
+        #: the ankle's height with the sole on a level floor (the swing path's floor height)
+        self.h_ankle = float(H[2, 3] - foot.lowest_height(H))
+        self.leg_length = float(-H[2, 3] + self.h_ankle)
+
+    def q_pin(self, q) -> np.ndarray:
+        """Pinocchio configuration: base at the identity, joints from ``q`` (else build posture)."""
+        qp = pin.neutral(self.robot.model)
+        for k, v in {**self.build, **(q or {})}.items():
+            if k in self._iq:
+                qp[self._iq[k]] = v
+        return qp
+
+    def segment_poses(self, q=None) -> dict[str, np.ndarray]:
+        """``H_pelvis_seg`` of ``pelvis`` and the foot frames ``{side}_foot`` (ankle roll links)."""
+        return self._poses(tuple(sorted((q or {}).items())))
+
+    @functools.lru_cache(maxsize=256)  # noqa: B019 (one model per run, small cache)
+    def _poses(self, qkey) -> dict[str, np.ndarray]:
+        m = self.robot.model
+        d = m.createData()
+        pin.framesForwardKinematics(m, d, self.q_pin(dict(qkey)))
+        out = {"pelvis": np.eye(4)}
+        for s in _SIDES:
+            out[f"{s}_foot"] = np.array(d.oMf[self.robot.frame_id(self.foot_frame[s])].homogeneous)
+        return {k: v.copy() for k, v in out.items()}
+
+    def locked_body(self, q=None, frame: str = "pelvis") -> RigidBody:
+        """Eq. (2) over every body of the robot at ``q`` in frame ``frame`` (``pelvis`` or
+        ``{side}_foot``), both soles described in that frame."""
+        names = {"pelvis": "base", **{f"{s}_foot": self.foot_frame[s] for s in _SIDES}}
+        if frame not in names:
+            raise ValueError(f"unknown frame {frame!r}; valid frames: {sorted(names)}")
+        qp = self.q_pin(q)
+        I = locked_inertia_eq2(self.robot, qp, names[frame])
+        poses = self.segment_poses(q)
+        H_j = inverse_pose(poses[frame])
+        feet = {s: self.sole.foot(s).transformed(H_j @ poses[f"{s}_foot"]) for s in _SIDES}
+        body = RigidBody.from_spatial_inertia(I, feet, f"{self.name}_locked")
+        if self.inertia_scale != 1.0:
+            body = _scale_bodies(self.robot, qp, names[frame], self.inertia_scale, feet, body)
+        return body
+
+
+def _scale_bodies(robot, qp, frame, scale, feet, body) -> RigidBody:
+    """Eq. 2 with every body's rotational inertia about its own CoM scaled by ``scale``."""
+    from reduced_model.inertia import decompose_inertia, locked_inertia, spatial_inertia
+    from reduced_model.robots import _joint_poses, body_inertias, frame_pose
+
+    poses = _joint_poses(robot, qp)
+    H_j0 = frame_pose(robot, qp, frame)
+    n = robot.model.njoints
+    Is = []
+    for i in range(1, n):
+        I_i = body_inertias(robot)[i]
+        if robot.model.inertias[i].mass > 0:
+            d = decompose_inertia(I_i)
+            I_i = spatial_inertia(d.mass, d.com, scale * d.J_com)
+        Is.append(I_i)
+    I = locked_inertia(Is, [inverse_pose(poses[i]) @ H_j0 for i in range(1, n)])
+    return RigidBody.from_spatial_inertia(I, feet, body.name)
+
+
+class HumanoidLegs:
+    """:class:`~validation.walking.inputs.LegKinematics` of a humanoid: the controller's
+    :class:`~mujoco_models.humanoid_gait.LegIK` (50 iterations from the build posture's leg)."""
+
+    def __init__(self, model: HumanoidModel):
+        self.model = model
+        self.ik = HG.LegIK(model.name, iterations=50)
+        self.q0 = np.array([model.build.get(f"left_{j}", 0.0) for j in HG.LEG_JOINTS])
+
+    def pitch_joint(self, side: str) -> str:
+        return f"{side}_hip_pitch"
+
+    def knee_joint(self, side: str) -> str:
+        return f"{side}_knee"
+
+    def leg_angles(self, side: str, p_hip_ankle, R_pelvis_foot, hip_yaw: float) -> dict:
+        """The IK solution (hip yaw included: the foot's orientation fixes it; ``hip_yaw`` is
+        the biped's separate command and is not used). ``p_hip_ankle`` is from the point
+        ``(0, +-hip_width / 2, 0)`` of the pelvis frame, the closed loop's hip convention."""
+        sgn = 1.0 if side == "left" else -1.0
+        p = np.asarray(p_hip_ankle, float) + np.array([0.0, sgn * 0.5 * self.model.hip_width, 0.0])
+        a = self.ik.solve(side, p, np.asarray(R_pelvis_foot, float), q_leg=self.q0.copy())
+        return {f"{side}_{j}": float(v) for j, v in zip(HG.LEG_JOINTS, a, strict=True)}
+
+
+class HumanoidSwingLaw(SwingLaw):
+    """G1's swing laws on the reduced state (module docstring); the signature of
+    :class:`~validation.walking.causal.SwingLaw`, which ``make_law`` constructs from
+    ``WalkInputs.laws``."""
+
+    def __init__(self, params, desc: HumanoidModel, starts, *, lag_s: float, push_gain: float):
+        self.p = params
+        self.min_swing_s = params.min_swing_s
+        self.lag_s = lag_s
+        self.push_gain = push_gain
+        self.h_ankle = desc.h_ankle
+        m = desc.robot.model
+        hip = {
+            s: m.jointPlacements[desc.robot.joint_id(f"{s}_hip_pitch_joint")].translation.copy()
+            for s in _SIDES
+        }
+        self.R_bp = np.stack([s.H_bp[:3, :3] for s in starts])
+        self.p_bp = np.stack([s.H_bp[:3, 3] for s in starts])
+        sw = ["left" if s.sgn > 0 else "right" for s in starts]
+        self.hip = np.stack([hip[w] for w in sw])
+        self.sgn = np.array([s.sgn for s in starts])
+        # the start's lift is from (0, +-w/2, 0); the controller's is from the hip joint
+        self.lift = np.stack([s.lift + s.hip - hip[w] for s, w in zip(starts, sw, strict=True)])
+        self.c_sole = np.stack([s.c_sole for s in starts])
+        self.R_sole = np.stack([s.R_sole for s in starts])
+        self.com = np.stack([s.task.body.com for s in starts])
+        self.t0 = np.array([s.task.t0 for s in starts])
+
+    def _state(self, tau, y, idx):
+        R = B.quat_to_matrix(y[:, :4])
+        pos = y[:, 4:7]
+        R_pel = B.matmul(R, self.R_bp[idx])
+        p_pel = pos + B.matvec(R, self.p_bp[idx])
+        hip = p_pel + B.matvec(R_pel, self.hip[idx])
+        com = pos + B.matvec(R, self.com[idx])
+        k = y.shape[1] - 9
+        w = np.zeros((len(idx), 3))
+        w[:, :k] = y[:, 9:]
+        r0 = np.zeros((len(idx), 3))
+        r0[:, :2] = y[:, 7:9]
+        vcom = B.cross(w, com - r0)
+        n = len(idx)
+        return (
+            R,
+            pos,
+            R_pel,
+            hip,
+            com,
+            vcom,
+            np.full(n, self.p.heading_rad),
+            np.full(n, self.p.v_des),
+        )
+
+    def swing_pose(self, tau, y, idx):
+        R, pos, R_pel, hip, com, vcom, heading, v_des = self._state(tau, y, idx)
+        omega0 = np.sqrt(GRAVITY / np.maximum(com[:, 2], 0.3))
+        # the stance foot frame is the rolling body's frame: its origin is the stance ankle
+        land, v_fwd = HG.landing_point(self.p, com, vcom, pos, self.sgn[idx], omega0, self.h_ankle)
+        p_land = B.matvec(B.transpose(R_pel), land - hip)
+        phi = np.full(len(idx), max(tau - self.lag_s, 0.0))
+        ankle, a = HG.swing_ankle_world(
+            self.p, phi, self.lift[idx], p_land, R_pel, hip, self.h_ankle
+        )
+        R_f = HG.swing_foot_rotation(self.p, a)
+        return R, pos, R_pel, hip, ankle, R_f, heading, v_fwd, v_des
+
+
+def inputs_from_humanoid_run(
+    run, indices=None, *, model: HumanoidModel | None = None
+) -> WalkInputs:
+    """A :class:`mujoco_models.humanoid_walk.HumanoidWalkRun` as :class:`WalkInputs` (strikes
+    ``indices``, default all recorded; ``model``: a perturbed model for the tests)."""
+    model = model or HumanoidModel(run.robot, sole=run.sole)
+    idx = sorted(run.strike_states) if indices is None else indices
+    strikes = {
+        i: StrikeState(i, h.stance, h.t_strike, dict(h.q), h.H_w_foot, h.P_world)
+        for i in idx
+        for h in [run.strike_states.get(i)]
+        if h is not None
+    }
+    return WalkInputs(model, HumanoidLegs(model), run.params, "no_spin", strikes, HumanoidSwingLaw)
+
+
+def _load(sim, data, qpos, qvel):
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(sim.model, data)
+    mujoco.mj_subtreeVel(sim.model, data)
+
+
+def measured_humanoid_steps(run, indices) -> dict[int, dict]:
+    """MuJoCo's quantities of steps ``indices`` (step ``k``: strike ``k`` to strike ``k+1``), in
+    the step's frame ``L_k`` (origin at MuJoCo's contact at strike ``k``, x along the stance foot's
+    yaw), in :func:`validation.walking.skill.measured_steps`'s format."""
+    sim, st = run.sim, run.strike_states
+    data = mujoco.MjData(sim.model)
+    b = sim.base_id
+    out = {}
+    for k in indices:
+        s, n = st.get(k), st.get(k + 1)
+        if s is None or n is None or s.qpos_post is None or s.trail is None or len(s.trail) < 2:
+            continue
+        Rf = s.H_w_foot[:3, :3]
+        psi = math.atan2(Rf[1, 0], Rf[0, 0])
+        origin = np.asarray(s.contact_xy, float)
+        R2, R3 = _rot2(psi), _rot3(psi)
+        _load(sim, data, n.qpos_pre, n.qvel_pre)
+        v_next = data.subtree_linvel[b].copy()
+        _load(sim, data, s.qpos_post, s.qvel_post)
+        v_post = data.subtree_linvel[b].copy()
+        shank = sim.body_id(f"{s.stance}_knee_link")
+        v6 = np.zeros(6)
+        mujoco.mj_objectVelocity(sim.model, data, mujoco.mjtObj.mjOBJ_XBODY, shank, v6, 0)
+        tr = s.trail
+        out[k] = {
+            "stance": s.stance,
+            "origin": origin,
+            "psi": psi,
+            "T": np.array([n.t_strike - s.t_strike]),
+            "trail": np.column_stack([tr[:, 0] - s.t_strike, _local(R2, origin, tr[:, 1:])]),
+            "landing": _local(R2, origin, n.contact_xy),
+            "vcom_next": R3.T @ v_next,
+            "vcom_post": R3.T @ v_post,
+            "w_post": R3.T @ v6[:3],  # world angular velocity (flg_local = 0)
+            "com_pre": data.subtree_com[b].copy(),
+        }
+        _load(sim, data, s.qpos_pre, s.qvel_pre)
+        out[k]["com_pre"] = data.subtree_com[b].copy()
+    return out
+
+
+def _energy(sim, data) -> tuple[float, float]:
+    """Kinetic ``v^T M v / 2`` and potential ``m g z_com`` energy of MuJoCo's state (J)."""
+    Mv = np.zeros(sim.model.nv)
+    mujoco.mj_mulM(sim.model, data, Mv, data.qvel)
+    b = sim.base_id
+    return 0.5 * float(data.qvel @ Mv), float(
+        sim.model.body_subtreemass[b] * GRAVITY * data.subtree_com[b][2]
+    )
+
+
+def impact_energy_rows(sim, inp: WalkInputs, preds, pre_post) -> pd.DataFrame:
+    """Hypothesis 2 in both readings per heel strike (J), any robot: ``eq27_J`` (Eq. 27 on the
+    locked inertia: the causal prediction's impact loss) and ``all_joints_lock_J`` (Eq. 27 plus
+    the kinetic energy not in the locked motion, ``KE - P^T I^-1 P / 2`` before the strike: what
+    is lost if every joint locks at the impact), against MuJoCo's ``mujoco_all_J`` =
+    ``(KE + PE)`` at the last state before the contact minus 3 ms after it (``KE = v^T M v / 2``,
+    ``PE = m g z_com``). ``pre_post(k)`` -> ``((qpos, qvel), (qpos, qvel))`` or ``None``."""
+    data = mujoco.MjData(sim.model)
+    rows = []
+    for p in preds:
+        pp = pre_post(p.index)
+        if pp is None:
+            continue
+        st = inp.strike(p.index)
+        body = inp.model.locked_body(st.q, f"{st.stance}_foot")
+        P = momentum_in_frame(st.P_world, st.H_w_foot)
+        ke_locked = 0.5 * float(np.linalg.solve(body.inertia, P) @ P)
+        _load(sim, data, *pp[0])
+        ke0, pe0 = _energy(sim, data)
+        _load(sim, data, *pp[1])
+        ke1, pe1 = _energy(sim, data)
+        rows.append(
+            {
+                "step": p.index,
+                "stance": p.stance,
+                "eq27_J": p.energy_lost_J,
+                "all_joints_lock_J": p.energy_lost_J + (ke0 - ke_locked),
+                "mujoco_all_J": (ke0 + pe0) - (ke1 + pe1),
+                "ke_pre_J": ke0,
+                "ke_not_locked_share": (ke0 - ke_locked) / ke0 if ke0 > 0 else float("nan"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def impact_energy_table(run, inp: WalkInputs, preds) -> pd.DataFrame:
+    """:func:`impact_energy_rows` of a humanoid walk (its recorded pre / post states)."""
+
+    def pre_post(k):
+        s = run.strike_states.get(k)
+        if s is None or s.qpos_post is None:
+            return None
+        return (s.qpos_pre, s.qvel_pre), (s.qpos_post, s.qvel_post)
+
+    return impact_energy_rows(run.sim, inp, preds, pre_post)
+
+
+def compare_humanoid(
+    run, *, first: int = 3, closed_first: int = 4, closed_steps: int = 10, model=None
+) -> dict:
+    """The reduced model of a humanoid walk, every metric: causal one-step predictions (push-off
+    ``none``, servo lag) of steps ``first ...`` with MuJoCo's measurements, baselines and skill
+    (:mod:`validation.walking.skill`), the closed loop from strike ``closed_first`` for
+    ``closed_steps`` steps, hypothesis 2 in both readings, Eq. 29-31. Returns a dict of tables
+    (``errors``, ``skill``, ``closed_loop``, ``energy``, ``geometry``) and ``closed_status``."""
+    from .causal import CausalVariant, predict_causal
+    from .closed_loop import closed_loop
+    from .skill import predicted_local, skill_table, step_errors
+
+    inp = inputs_from_humanoid_run(run, model=model)
+    last = max(run.strike_states) - 1  # the last strike has no following step
+    idx = [k for k in range(first, last + 1) if k in inp.strikes]
+    meas = measured_humanoid_steps(run, idx)
+    preds = predict_causal(inp, idx, CausalVariant("none", True))
+    pl = {
+        p.index: predicted_local(p, meas[p.index])
+        for p in preds
+        if p.index in meas and np.isfinite(p.t_step)
+    }
+    err = step_errors(pl, meas, idx)
+    out = {"errors": err, "skill": skill_table(err, predictor="causal", case=run.robot)}
+    n_cl = min(closed_steps, last - closed_first + 1)
+    if closed_first in inp.strikes and n_cl >= 1:
+        cl = closed_loop(inp, closed_first, n_cl)
+        out["closed_loop"] = closed_loop_errors(cl, meas)
+        out["closed_status"] = cl.status
+    else:
+        out["closed_loop"], out["closed_status"] = pd.DataFrame(), "not run (too few steps)"
+    out["energy"] = impact_energy_table(run, inp, preds)
+    com = {k: v["com_pre"] for k, v in meas.items()}
+    nxt = max(meas) + 1 if meas else None
+    if nxt in run.strike_states:  # the CoM at the strike after the last measured step
+        d = mujoco.MjData(run.sim.model)
+        h = run.strike_states[nxt]
+        _load(run.sim, d, h.qpos_pre, h.qvel_pre)
+        com[nxt] = d.subtree_com[run.sim.base_id].copy()
+    contacts = {k: np.asarray(h.contact_xy, float) for k, h in run.strike_states.items()}
+    out["geometry"] = gait_geometry_table(preds, com, contacts)
+    out["preds"] = preds
+    return out
+
+
+def gait_geometry_table(preds, com_pre: dict, contacts_mj: dict) -> pd.DataFrame:
+    """Eq. 29-31 on the causal predictions' post-impact rolling axes ``w_k`` (Eq. 27) and their
+    new contact points, against MuJoCo: the heading of the CoM's displacement over steps
+    ``k, k+1`` (``com_pre`` at strikes ``k`` and ``k + 2``) and the longitudinal distance of
+    MuJoCo's contacts at strikes ``k`` and ``k + 1`` (``contacts_mj``) along that heading."""
+    from reduced_model.gait import gait_geometry
+
+    ok = [p for p in preds if np.all(np.isfinite(p.w_post)) and len(p.trail)]
+    ks = [p.index for p in ok]
+    if len(ok) < 3:
+        return pd.DataFrame()
+    head = []
+    for k in ks[:-1]:
+        a, b = com_pre.get(k), com_pre.get(k + 2)
+        head.append((b - a)[:2] if a is not None and b is not None else [np.nan, np.nan])
+    head = np.asarray(head, float)
+    good = np.all(np.isfinite(head), axis=1)
+    C = [p.trail[0, 1:3] for p in ok]
+    g = gait_geometry(C, [p.w_post for p in ok], feet=[p.stance for p in ok],
+                      heading=np.where(good[:, None], head, 1.0))  # fmt: skip
+    g.loc[~good, ["err29_deg", "err30_deg"]] = np.nan
+    g["step"] = ks[:-1]
+    lengths = []
+    for j, k in enumerate(ks[:-1]):
+        c0, c1 = contacts_mj.get(k), contacts_mj.get(k + 1)
+        u = head[j] / np.linalg.norm(head[j]) if good[j] else np.full(2, np.nan)
+        lengths.append(float(u @ (c1 - c0)) if c0 is not None and c1 is not None else np.nan)
+    g["step_length_mj_m"] = lengths
+    return g
+
+
+def closed_loop_errors(cl, meas: dict) -> pd.DataFrame:
+    """The closed-loop run's per-step errors against MuJoCo's steps of the same index
+    (:data:`validation.walking.skill.METRICS`, each in its step's frame)."""
+    from .skill import METRICS, _err, predicted_local
+
+    rows = []
+    for p in cl.steps:
+        if p.index not in meas or not np.isfinite(p.t_step):
+            continue
+        pl = predicted_local(p, meas[p.index])
+        rows.append(
+            {
+                "step": p.index,
+                "status": p.status,
+                **{m: s * _err(k, pl[k], meas[p.index][k]) for m, (k, _u, s) in METRICS.items()},
+            }
+        )
+    return pd.DataFrame(rows)
