@@ -7,13 +7,16 @@ One rigid body (a locked "torso + stance leg", Fig. 3) stands on an ellipsoidal 
 (Eq. 35 with two columns) for ``t_step = 1 s`` from ``r_0(0) = 0``; the criterion is the distance
 ``d = |r_0(t_step) - r_0,des|`` with ``r_0,des = (0.25, 0, 0)``.
 
-The paper does not publish the inertia, ``gamma`` or ``beta``. :data:`DEFAULT_SETUP` documents the
+The paper does not publish the inertia, ``gamma`` or ``beta``. :func:`default_setup` documents the
 set used here (a real humanoid's locked torso + stance leg from example-robot-data) and
 :func:`reproduce_paper_optimum` searches for ``gamma`` and ``beta`` that put the optimum where the
 paper found it (``2 r_y = 0.274 m``, ``|w_init| = 1.22 rad/s``).
 
 All rollouts go through the batched fast path (:mod:`reduced_model.fast`); the optimum is then
 checked with the adaptive reference integrator (:func:`reduced_model.rolling.simulate_rolling`).
+
+The problem itself (:class:`Section5Setup`, :func:`default_setup`, :data:`PAPER_OPTIMUM`) is defined
+in :mod:`reduced_model.design_problem` and re-exported here; this module solves it.
 """
 
 from __future__ import annotations
@@ -25,12 +28,24 @@ import numpy as np
 import pandas as pd
 
 from .body import RigidBody
+from .design_problem import (
+    DEFAULT_BETA_DEG,
+    DEFAULT_GAMMA_DEG,
+    DEFAULT_POSTURE,
+    DEFAULT_ROBOT,
+    PAPER_OPTIMUM,
+    Section5Setup,
+    default_setup,
+    section5_body,
+)
 from .fast import BatchedEllipsoidFoot, batched_initial_states, batched_rollout
-from .foot import EllipsoidFoot
 from .rolling import initial_state, simulate_rolling
-from .spatial import matrix_to_quat, so3_exp
 
 __all__ = [
+    "DEFAULT_BETA_DEG",
+    "DEFAULT_GAMMA_DEG",
+    "DEFAULT_POSTURE",
+    "DEFAULT_ROBOT",
     "Section5Setup",
     "section5_body",
     "default_setup",
@@ -46,123 +61,6 @@ __all__ = [
     "reproduce_paper_optimum",
     "PAPER_OPTIMUM",
 ]
-
-#: The optimum reported in Section V: (2 r_y [m], |w_init| [rad/s]).
-PAPER_OPTIMUM = (0.274, 1.22)
-
-
-@dataclass(frozen=True)
-class Section5Setup:
-    """Everything that defines the Section V design problem.
-
-    ``body``: mass properties in the stance-foot (sole) frame, z up, x forward. The foot is an
-    ellipsoid with semi-axes ``(foot_length/2, width/2, foot_height/2)`` whose lowest point sits at
-    the sole-frame origin. ``gamma_deg = (roll, pitch)``: initial orientation
-    ``R = Rx(roll) Ry(pitch)`` of the body in the floor frame; ``beta_deg``: direction of the
-    initial angular velocity in the floor plane, ``w_init = |w| (cos beta, sin beta, 0)``.
-    """
-
-    body: RigidBody
-    gamma_deg: tuple[float, float]
-    beta_deg: float
-    body_source: str = "user supplied"
-    foot_length: float = 0.3
-    foot_height: float = 0.05
-    t_step: float = 1.0
-    target: tuple[float, float] = (0.25, 0.0)
-    width_range: tuple[float, float] = (0.1, 0.3)
-    speed_range: tuple[float, float] = (1.1, 1.6)
-    grid: tuple[int, int] = (21, 26)
-    max_tilt_deg: float = 75.0
-    n_steps: int = 10
-    method: str = "rk8"
-
-    def __post_init__(self):
-        for nm in ("foot_length", "foot_height", "t_step"):
-            if not getattr(self, nm) > 0:
-                raise ValueError(f"{nm} must be positive, got {getattr(self, nm)}")
-        for nm in ("width_range", "speed_range"):
-            lo, hi = getattr(self, nm)
-            if not 0 < lo < hi:
-                raise ValueError(f"{nm} must be (low, high) with 0 < low < high, got {(lo, hi)}")
-        if min(self.grid) < 2:
-            raise ValueError(f"grid needs at least 2 points per axis, got {self.grid}")
-
-    @property
-    def orientation(self) -> np.ndarray:
-        roll, pitch = np.radians(self.gamma_deg)
-        return matrix_to_quat(so3_exp([roll, 0, 0]) @ so3_exp([0, pitch, 0]))
-
-    @property
-    def direction(self) -> np.ndarray:
-        b = np.radians(self.beta_deg)
-        return np.array([np.cos(b), np.sin(b), 0.0])
-
-    def semi_axes(self, width) -> np.ndarray:
-        width = np.atleast_1d(np.asarray(width, dtype=float))
-        if np.any(width <= 0):
-            raise ValueError(f"foot width must be > 0, got {width[width <= 0].tolist()}")
-        n = len(width)
-        return np.stack(
-            [np.full(n, self.foot_length / 2), width / 2, np.full(n, self.foot_height / 2)], axis=1
-        )
-
-    def foot(self, width: float) -> EllipsoidFoot:
-        return EllipsoidFoot(
-            self.semi_axes(width)[0],
-            [0, 0, self.foot_height / 2],
-            max_tilt_deg=self.max_tilt_deg,
-            name="right",
-        )
-
-    def rigid_body(self, width: float) -> RigidBody:
-        """The body with its foot of the given width attached (for the reference path, MuJoCo)."""
-        b = self.body
-        return RigidBody(b.mass, b.com, b.J_com, {"right": self.foot(width)}, b.name)
-
-    def search_domain(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where optimisers may look: half the lower to twice the upper bound of each sweep range."""
-        lo = np.array([self.width_range[0], self.speed_range[0]]) / 2
-        hi = np.array([self.width_range[1], self.speed_range[1]]) * 2
-        return lo, hi
-
-    def initial_angular_velocity(self, speed: float) -> np.ndarray:
-        return speed * self.direction
-
-
-def section5_body(robot: str = "talos", posture: str = "half-sitting") -> tuple[RigidBody, str]:
-    """Locked inertia (Eq. 2) of a humanoid's torso + right (stance) leg, in the right sole frame."""
-    from .inertia import decompose_inertia
-    from .robots import load_robot, torso_and_stance_leg_inertia
-
-    rob = load_robot(robot)
-    q = rob.posture(posture)
-    I = torso_and_stance_leg_inertia(rob, q, stance="right")
-    d = decompose_inertia(I)
-    body = RigidBody(d.mass, d.com, d.J_com, name=f"{robot}_torso_right_leg")
-    src = (
-        f"example-robot-data {robot}, posture {rob.posture_name(posture)!r}: locked inertia (Eq. 2) "
-        f"of every body except the left leg, in frame {rob.spec.right_foot!r}"
-    )
-    return body, src
-
-
-# The documented default (see the module docstring and the README): chosen by the search in
-# `testbed design --explore`, which prints the alternatives it considered.
-DEFAULT_ROBOT = "g1"
-DEFAULT_POSTURE = "neutral"
-DEFAULT_GAMMA_DEG = (-15.0, -20.0)
-DEFAULT_BETA_DEG = 40.0
-
-
-def default_setup(**overrides) -> Section5Setup:
-    robot = overrides.pop("robot", DEFAULT_ROBOT)
-    posture = overrides.pop("posture", DEFAULT_POSTURE)
-    body, src = section5_body(robot, posture)
-    kw = dict(body=body, body_source=src, gamma_deg=DEFAULT_GAMMA_DEG, beta_deg=DEFAULT_BETA_DEG)
-    kw.update(overrides)
-    return Section5Setup(**kw)
-
 
 # ----------------------------------------------------------------------------------------------
 # Evaluating the model
@@ -225,7 +123,7 @@ class Evaluator:
         return r, ok
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SweepResult:
     table: pd.DataFrame  # one row per grid point
     trails: np.ndarray  # (n_samples, N, 2) contact trails on the floor
@@ -268,10 +166,10 @@ def sweep(
             "max_y_m": res.trail[:, :, 1].max(axis=0),
         }
     )
-    return SweepResult(tab, res.trail, res.t, wall)
+    return SweepResult(table=tab, trails=res.trail, t=res.t, wall_s=wall)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class OptimResult:
     method: str
     x: np.ndarray  # (width, speed)
@@ -347,16 +245,16 @@ def steepest_descent(
         r, _, _ = _jacobian(ev, setup, x)
         dpath.append(float(np.linalg.norm(r)))
     return OptimResult(
-        "steepest descent",
-        x,
-        dpath[-1],
-        np.array(path),
-        np.array(dpath),
-        ev.n_rollouts - n0,
-        len(path) - 1,
-        converged,
-        msg,
-        time.perf_counter() - t0,
+        method="steepest descent",
+        x=x,
+        d=dpath[-1],
+        path=np.array(path),
+        d_path=np.array(dpath),
+        n_rollouts=ev.n_rollouts - n0,
+        n_iterations=len(path) - 1,
+        converged=converged,
+        message=msg,
+        wall_s=time.perf_counter() - t0,
     )
 
 
@@ -414,16 +312,16 @@ def newton_solve(
             converged, msg = True, f"d <= {tol:g} m after {it + 1} iterations"
             break
     return OptimResult(
-        "Newton",
-        x,
-        dpath[-1],
-        np.array(path),
-        np.array(dpath),
-        ev.n_rollouts - n0,
-        len(path) - 1,
-        converged,
-        msg,
-        time.perf_counter() - t0,
+        method="Newton",
+        x=x,
+        d=dpath[-1],
+        path=np.array(path),
+        d_path=np.array(dpath),
+        n_rollouts=ev.n_rollouts - n0,
+        n_iterations=len(path) - 1,
+        converged=converged,
+        message=msg,
+        wall_s=time.perf_counter() - t0,
     )
 
 
@@ -477,6 +375,59 @@ def verify_with_reference(setup: Section5Setup, x, *, rtol: float = 1e-12) -> di
     }
 
 
+def _solve_roll_beta(
+    setup: Section5Setup, ev: Evaluator, xw: np.ndarray, pitch: float, z: np.ndarray, tol: float
+) -> tuple[np.ndarray, float, bool, str]:
+    """Newton's method in ``z = (roll, beta)`` [deg] at fixed ``pitch`` for ``d = 0`` at the design
+    point ``xw``, from ``z``: returns ``(z, d, solved, message)``."""
+
+    def resid(Z):
+        out, oks = [], []
+        for zz in Z:
+            s = replace(setup, gamma_deg=(float(zz[0]), float(pitch)), beta_deg=float(zz[1]))
+            r, ok = ev.residuals(xw[None], setup=s)
+            out.append(r[0])
+            oks.append(ok[0])
+        return np.array(out), np.array(oks)
+
+    for _ in range(30):
+        h = 1e-6
+        Z = np.array([z, z + [h, 0], z + [0, h]])
+        r, ok = resid(Z)
+        d = float(np.linalg.norm(r[0]))
+        if d <= tol:
+            return z, d, True, "solved"
+        J = np.stack([(r[1] - r[0]) / h, (r[2] - r[0]) / h], axis=1)
+        try:
+            step = -np.linalg.solve(J, r[0])
+        except np.linalg.LinAlgError:
+            return z, d, False, "singular Jacobian"
+        step *= min(1.0, 10.0 / max(np.abs(step).max(), 1e-300))  # at most 10 degrees a step
+        fr = 0.5 ** np.arange(8)
+        rr, okk = resid(z + fr[:, None] * step)
+        dd = np.where(okk, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
+        if not np.any(dd < d):
+            return z, d, False, "no decrease"
+        z = z + fr[int(np.argmax(dd < d))] * step
+    return z, d, False, "no convergence in 30 iterations"
+
+
+def _optimum_check(setup: Section5Setup, ev: Evaluator, xw: np.ndarray) -> dict:
+    """Is ``xw`` the optimum of the design problem ``setup``? Sweep + Newton, as the study does."""
+    sw, nt = solve_optimum(setup, ev)
+    b = sw.best()
+    return {
+        "sweep_best_width_m": float(b["width_m"]),
+        "sweep_best_speed_rad_s": float(b["speed_rad_s"]),
+        "optimum_width_m": float(nt.x[0]),
+        "optimum_speed_rad_s": float(nt.x[1]),
+        "optimum_d_m": nt.d,
+        "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
+        "sweep_valid_fraction": float(sw.table["valid"].mean()),
+        "optimal_trail_min_y_m": float(_trail(setup, ev, nt.x)[:, 1].min()),
+    }
+
+
 def reproduce_paper_optimum(
     setup: Section5Setup,
     *,
@@ -512,41 +463,7 @@ def reproduce_paper_optimum(
             if near is not None
             else np.array([setup.gamma_deg[0], setup.beta_deg])
         )
-
-        def resid(Z, pitch=pitch):
-            out, oks = [], []
-            for zz in Z:
-                s = replace(setup, gamma_deg=(float(zz[0]), float(pitch)), beta_deg=float(zz[1]))
-                r, ok = ev.residuals(xw[None], setup=s)
-                out.append(r[0])
-                oks.append(ok[0])
-            return np.array(out), np.array(oks)
-
-        ok_solve, msg = False, ""
-        for _ in range(30):
-            h = 1e-6
-            Z = np.array([z, z + [h, 0], z + [0, h]])
-            r, ok = resid(Z)
-            d = float(np.linalg.norm(r[0]))
-            if d <= tol:
-                ok_solve, msg = True, "solved"
-                break
-            J = np.stack([(r[1] - r[0]) / h, (r[2] - r[0]) / h], axis=1)
-            try:
-                step = -np.linalg.solve(J, r[0])
-            except np.linalg.LinAlgError:
-                msg = "singular Jacobian"
-                break
-            step *= min(1.0, 10.0 / max(np.abs(step).max(), 1e-300))  # at most 10 degrees a step
-            fr = 0.5 ** np.arange(8)
-            rr, okk = resid(z + fr[:, None] * step)
-            dd = np.where(okk, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
-            if not np.any(dd < d):
-                msg = "no decrease"
-                break
-            z = z + fr[int(np.argmax(dd < d))] * step
-        else:
-            msg = "no convergence in 30 iterations"
+        z, d, ok_solve, msg = _solve_roll_beta(setup, ev, xw, pitch, z, tol)
         if ok_solve:
             start[pitch] = z.copy()
         row = {
@@ -559,20 +476,7 @@ def reproduce_paper_optimum(
         }
         if ok_solve:
             s = replace(setup, gamma_deg=(float(z[0]), float(pitch)), beta_deg=float(z[1]))
-            sw, nt = solve_optimum(s, ev)
-            b = sw.best()
-            row.update(
-                {
-                    "sweep_best_width_m": float(b["width_m"]),
-                    "sweep_best_speed_rad_s": float(b["speed_rad_s"]),
-                    "optimum_width_m": float(nt.x[0]),
-                    "optimum_speed_rad_s": float(nt.x[1]),
-                    "optimum_d_m": nt.d,
-                    "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
-                    "sweep_valid_fraction": float(sw.table["valid"].mean()),
-                    "optimal_trail_min_y_m": float(_trail(s, ev, nt.x)[:, 1].min()),
-                }
-            )
+            row.update(_optimum_check(s, ev, xw))
         rows.append(row)
     return pd.DataFrame(rows).sort_values("pitch_deg").reset_index(drop=True)
 

@@ -7,10 +7,11 @@ and initial state (the Section V sweep varies foot width and initial speed); ine
 the foot's placement are shared.
 
 Integrators: classical RK4 and the 12-stage 8th-order method of Dormand and Prince (the DOP853
-tableau, used with a fixed step). With no error control there are no events; instead every step
-records whether the contact is still on the usable surface and whether the floor still pushes
-(normal contact force >= 0, Eq. 37), and a rollout that leaves the surface or lifts off is frozen
-and flagged with the (step-resolution) time it did, as the reference path stops at those events.
+tableau of :mod:`reduced_model.dop853`, used with a fixed step). With no error control there are
+no events; instead every step records whether the contact is still on the usable surface and
+whether the floor still pushes (normal contact force >= 0, Eq. 37), and a rollout that leaves the
+surface or lifts off is frozen and flagged with the (step-resolution) time it did, as the
+reference path stops at those events.
 """
 
 from __future__ import annotations
@@ -18,12 +19,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from . import _batch as B
+from . import dop853
 from .body import GRAVITY, RigidBody
 from .foot import EllipsoidFoot
-from .rolling import contact_wrench, n_rolling_dofs, rolling_rhs, rolling_terms
+from .rolling import SpinMode, contact_wrench, n_rolling_dofs, rolling_rhs, rolling_terms
 
 __all__ = ["BatchedEllipsoidFoot", "BatchResult", "batched_rollout", "batched_initial_states"]
 
@@ -66,11 +67,11 @@ _RK4 = (
     np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]]),
     np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
 )
-_DOP853 = (_dop.A[: _dop.N_STAGES, : _dop.N_STAGES], _dop.B)
+_DOP853 = (dop853.A, dop853.B)
 METHODS = {"rk4": _RK4, "rk8": _DOP853}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class BatchResult:
     """Final states ``y`` (N, 9+k), per-step contact trail ``trail`` (n_steps+1, N, 2) on the floor,
     ``t`` the step times, ``left_surface_at`` (N,) the first step time at which the contact was
@@ -101,7 +102,7 @@ def batched_initial_states(
     orientation,
     angular_velocity,
     contact=(0.0, 0.0),
-    spin: str = "no_spin",
+    spin: SpinMode = "no_spin",
 ) -> np.ndarray:
     """Initial states for a batch: shared orientation (quaternion) and contact, per-element feet
     (``foot.semi_axes`` may be (N, 3)) and angular velocities ``(N, 3)`` (world frame)."""
@@ -126,22 +127,36 @@ def batched_initial_states(
     return y
 
 
-def batched_rollout(
-    body: RigidBody,
-    foot: EllipsoidFoot,
-    y0: np.ndarray,
-    *,
-    spin: str = "no_spin",
-    duration: float = 1.0,
-    n_steps: int = 100,
-    method: str = "rk8",
-    g: float = GRAVITY,
-) -> BatchResult:
-    """Integrate Theorem 1 for every row of ``y0`` with a fixed-step explicit Runge-Kutta method.
+def _contact_and_margin(y: np.ndarray, foot) -> tuple[np.ndarray, np.ndarray]:
+    """Contact points on the floor ``(N, 2)`` and their usable-surface margins ``(N,)``."""
+    R = B.quat_to_matrix(y[:, 0:4])
+    r1 = foot.point_with_normal(-R[:, 2, :])
+    r0 = y[:, 4:7] + B.matvec(R, r1)
+    return r0[:, :2], foot.usable_margin(r1)
 
-    ``body`` supplies the (shared) inertia; ``foot`` may be a :class:`BatchedEllipsoidFoot`.
-    """
-    k = n_rolling_dofs(spin)
+
+def _lifted(terms, inertia: np.ndarray) -> np.ndarray:
+    """Eq. (37): the floor's force on the body, world z; negative = the floor would have to pull."""
+    return B.matvec(terms.R, contact_wrench(terms, inertia)[:, 3:])[:, 2] < 0
+
+
+def _rk_step(f, terms, y: np.ndarray, foot, A: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
+    """One explicit Runge-Kutta step of size ``h`` (tableau ``A, b``) from ``y``; the first stage
+    comes from ``terms``, Theorem 1 already evaluated at ``y``."""
+    K = np.empty((len(b),) + y.shape)
+    K[0] = rolling_rhs(terms, y)
+    for i in range(1, len(b)):
+        K[i] = f(y + h * np.tensordot(A[i, :i], K[:i], axes=(0, 0)), foot)
+    return y + h * np.tensordot(b, K, axes=(0, 0))
+
+
+def _freeze(active: np.ndarray, mask: np.ndarray, flag: np.ndarray, t: float) -> np.ndarray:
+    """Flag the rollouts ``active[mask]`` with time ``t`` in ``flag``; the ones still active."""
+    flag[active[mask]] = t
+    return active[~mask]
+
+
+def _check_rollout_inputs(y0, k: int, spin: SpinMode, n_steps: int, method: str):
     try:
         A, b = METHODS[method]
     except KeyError:
@@ -151,9 +166,31 @@ def batched_rollout(
         raise ValueError(f"y0 must have shape (N, {9 + k}) for spin {spin!r}, got {y.shape}")
     if n_steps < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    return y, A, b
+
+
+def batched_rollout(
+    body: RigidBody,
+    foot: EllipsoidFoot,
+    y0: np.ndarray,
+    *,
+    spin: SpinMode = "no_spin",
+    duration: float = 1.0,
+    n_steps: int = 100,
+    method: str = "rk8",
+    g: float = GRAVITY,
+) -> BatchResult:
+    """Integrate Theorem 1 for every row of ``y0`` with a fixed-step explicit Runge-Kutta method.
+
+    ``body`` supplies the (shared) inertia; ``foot`` may be a :class:`BatchedEllipsoidFoot`.
+
+    Raises:
+        ValueError: for an unknown ``method``, a ``y0`` of the wrong shape or ``n_steps < 1``.
+    """
+    k = n_rolling_dofs(spin)
+    y, A, b = _check_rollout_inputs(y0, k, spin, n_steps, method)
     I, m, c = body.inertia, body.mass, body.com
     h = duration / n_steps
-    s = len(b)
     N = y.shape[0]
     trail = np.empty((n_steps + 1, N, 2))
     left = np.full(N, np.nan)
@@ -166,17 +203,7 @@ def batched_rollout(
     def f(yy, ft):
         return rolling_rhs(terms(yy, ft), yy)
 
-    def lifted(tm):
-        # Eq. (37): the floor's force on the body, world z; negative = the floor would have to pull
-        return B.matvec(tm.R, contact_wrench(tm, I)[:, 3:])[:, 2] < 0
-
-    def contact_and_margin(yy, ft):
-        R = B.quat_to_matrix(yy[:, 0:4])
-        r1 = ft.point_with_normal(-R[:, 2, :])
-        r0 = yy[:, 4:7] + B.matvec(R, r1)
-        return r0[:, :2], ft.usable_margin(r1)
-
-    trail[0], margin = contact_and_margin(y, foot)
+    trail[0], margin = _contact_and_margin(y, foot)
     left[margin < 0] = 0.0
     # A rollout that leaves the usable surface is frozen at the step where it did: its trail ends
     # there and its state is not integrated further (it would leave the model's assumptions).
@@ -185,10 +212,9 @@ def batched_rollout(
     for step in range(n_steps):
         ya = y[active]
         tm = terms(ya, ft)  # the first stage, also used for the lift-off check at this step's start
-        up = lifted(tm)
+        up = _lifted(tm, I)
         if np.any(up):
-            lift[active[up]] = step * h
-            active = active[~up]
+            active = _freeze(active, up, lift, step * h)
             if len(active) == 0:
                 trail[step + 1 :] = trail[step]
                 break
@@ -196,25 +222,27 @@ def batched_rollout(
             ya = y[active]
             tm = terms(ya, ft)
             n_rhs += 1
-        K = np.empty((s,) + ya.shape)
-        K[0] = rolling_rhs(tm, ya)
-        for i in range(1, s):
-            K[i] = f(ya + h * np.tensordot(A[i, :i], K[:i], axes=(0, 0)), ft)
-        n_rhs += s
-        ya = ya + h * np.tensordot(b, K, axes=(0, 0))
+        ya = _rk_step(f, tm, ya, ft, A, b, h)
+        n_rhs += len(b)
         y[active] = ya
         trail[step + 1] = trail[step]
-        trail[step + 1, active], margin = contact_and_margin(ya, ft)
+        trail[step + 1, active], margin = _contact_and_margin(ya, ft)
         out = margin < 0
         if np.any(out):
-            left[active[out]] = (step + 1) * h
-            active = active[~out]
+            active = _freeze(active, out, left, (step + 1) * h)
             if len(active) == 0:
                 trail[step + 2 :] = trail[step + 1]
                 break
             ft = _subset(foot, active)
     else:
-        up = lifted(terms(y[active], ft))
+        up = _lifted(terms(y[active], ft), I)
         n_rhs += 1
         lift[active[up]] = duration
-    return BatchResult(np.linspace(0.0, duration, n_steps + 1), y, trail, left, lift, n_rhs)
+    return BatchResult(
+        t=np.linspace(0.0, duration, n_steps + 1),
+        y=y,
+        trail=trail,
+        left_surface_at=left,
+        lift_off_at=lift,
+        n_rhs=n_rhs,
+    )

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 import pandas as pd
@@ -21,6 +22,7 @@ from .body import GRAVITY, RigidBody
 from .impact import ContactRows, locked_impact
 from .rolling import (
     RollingResult,
+    SpinMode,
     StopReason,
     n_rolling_dofs,
     rolling_terms,
@@ -29,12 +31,22 @@ from .rolling import (
 from .spatial import hat
 
 __all__ = [
+    "HybridStopReason",
     "ImpactRecord",
     "HybridResult",
     "strike_constraint",
     "foot_switch_impact",
     "simulate_hybrid",
 ]
+
+
+class HybridStopReason(StrEnum):
+    """Why a hybrid run stopped at an impact (otherwise it stops for a rolling phase's
+    :class:`~reduced_model.rolling.StopReason`). The values are the strings users see."""
+
+    IMPACT_NOT_ADMISSIBLE = "impact_not_admissible"
+    DOUBLE_SUPPORT = "double_support"
+    MAX_IMPACTS = "max_impacts"
 
 
 @dataclass(frozen=True)
@@ -90,7 +102,7 @@ class ImpactRecord:
         }
 
 
-def strike_constraint(R_b0: np.ndarray, r_b: np.ndarray, spin: str = "free") -> np.ndarray:
+def strike_constraint(R_b0: np.ndarray, r_b: np.ndarray, spin: SpinMode = "free") -> np.ndarray:
     """Rows ``A11`` of Eq. (19) for a point contact at body point ``r_b`` (world axes: x, y, z),
     plus the no-spin row ``R[2] w_b = 0`` when ``spin == "no_spin"``."""
     A = R_b0 @ np.hstack([-hat(r_b), np.eye(3)])
@@ -107,7 +119,7 @@ def foot_switch_impact(
     from_foot: str,
     to_foot: str,
     *,
-    spin: str = "free",
+    spin: SpinMode = "free",
     g: float = GRAVITY,
     restitution: float = 0.0,
     index: int = 0,
@@ -154,7 +166,7 @@ def foot_switch_impact(
     return rec, y_plus
 
 
-@dataclass
+@dataclass(kw_only=True)
 class HybridResult:
     phases: list[RollingResult]
     impacts: list[ImpactRecord]
@@ -171,7 +183,7 @@ def simulate_hybrid(
     stance: str,
     y0: np.ndarray,
     *,
-    spin: str = "free",
+    spin: SpinMode = "free",
     duration: float = 5.0,
     max_impacts: int = 50,
     restitution: float = 0.0,
@@ -233,13 +245,13 @@ def simulate_hybrid(
         )
         impacts.append(rec)
         if not rec.admissible:
-            reason = "impact_not_admissible"
+            reason = HybridStopReason.IMPACT_NOT_ADMISSIBLE
             message = (
                 f"impact {rec.index} at t = {rec.t:.4f} s needs the floor to pull (lambda_n < 0)"
             )
             break
         if rec.old_foot_separating_m_s <= 0.0:
-            reason = "double_support"
+            reason = HybridStopReason.DOUBLE_SUPPORT
             message = (
                 f"after impact {rec.index} at t = {rec.t:.4f} s the old foot {foot!r} would "
                 f"be pushed into the floor ({rec.old_foot_separating_m_s:.3g} m/s): the double "
@@ -250,7 +262,7 @@ def simulate_hybrid(
             y_plus = np.asarray(on_impact(rec, y_plus), dtype=float)
         t, y, foot = res.stop_time, y_plus, new_foot
         if len(impacts) >= max_impacts:
-            reason, message = "max_impacts", f"reached {max_impacts} impacts"
+            reason, message = HybridStopReason.MAX_IMPACTS, f"reached {max_impacts} impacts"
             break
         if t >= duration - 1e-12:
             break
@@ -261,4 +273,6 @@ def simulate_hybrid(
         tab.insert(2, "stance", ph.stance)
         frames.append(tab)
     table = pd.concat(frames, ignore_index=True)
-    return HybridResult(phases, impacts, reason, message, table)
+    return HybridResult(
+        phases=phases, impacts=impacts, stop_reason=reason, message=message, table=table
+    )

@@ -1,9 +1,9 @@
 """Real humanoids and bipeds from example-robot-data 6.x, loaded with pinocchio as free-floating
-models.
+models, read in the paper's conventions: frame poses, locked inertia (Eq. 2), mass matrix and
+frame Jacobians.
 
-example-robot-data 6 ships data only (no Python loader): the robots live under
-``site-packages/cmeel.prefix/share/example-robot-data/robots``. This module is the only part of
-``reduced_model`` that touches pinocchio; the theory modules stay numpy/scipy only.
+This module and :mod:`reduced_model.robot_catalog` are the only parts of ``reduced_model`` that
+touch pinocchio; the theory modules stay numpy/scipy only.
 
 Everything returned here is in the paper's conventions (:mod:`reduced_model.conventions`):
 6x6 inertias and twists in (angular, linear) order, generalized velocities ``Tbar = (T_b0_b, qdot)``
@@ -14,23 +14,39 @@ The locked inertia is computed by Eq. (2) of the paper, summing the bodies' iner
 the adjoint (:func:`locked_inertia_eq2`); pinocchio's ``crba`` and ``ccrba`` are used only to
 cross-check it (:func:`crba_locked_inertia`, :func:`ccrba_locked_inertia`,
 :func:`crosscheck_locked_inertia`).
+
+The catalogue and the loading (:data:`ROBOTS`, :class:`Robot`, :func:`load_robot`, file paths,
+SRDF postures) are in :mod:`reduced_model.robot_catalog` and re-exported here, so that
+``from reduced_model.robots import load_robot, frame_pose`` keeps working.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.metadata
-import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
-from types import MappingProxyType
+from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .conventions import SWAP, inertia_from_pinocchio, pinocchio_velocity_map
 from .inertia import decompose_inertia, locked_inertia, transform_inertia
+from .robot_catalog import (
+    ROBOTS,
+    Robot,
+    RobotSpec,
+    _config,
+    _robot,
+    _valid,
+    data_root,
+    load_robot,
+    package_dirs,
+    read_srdf_postures,
+    robot_names,
+    robot_spec,
+    srdf_path,
+    urdf_path,
+)
 from .spatial import homogeneous, inverse_pose
 
 __all__ = [
@@ -58,342 +74,6 @@ __all__ = [
     "mass_matrix_paper",
     "frame_jacobian_paper",
 ]
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """Where a robot's files are, which frames carry its feet and which joints are its knees.
-
-    ``knees`` are the (left, right) knee joint names and ``knee_bend`` the signed angles in rad
-    that the ``bent-knees`` posture gives them (the sign that bends the knee the anatomical way,
-    within the URDF's joint limits).
-    """
-
-    name: str
-    urdf: str  # relative to the example-robot-data ``robots`` folder
-    srdf: str | None
-    left_foot: str
-    right_foot: str
-    description: str
-    knees: tuple[str, str] = ("", "")
-    knee_bend: tuple[float, float] = (1.0, 1.0)
-
-
-ROBOTS: dict[str, RobotSpec] = {
-    s.name: s
-    for s in (
-        RobotSpec(
-            "talos",
-            "talos_data/robots/talos_reduced.urdf",
-            "talos_data/srdf/talos.srdf",
-            "left_sole_link",
-            "right_sole_link",
-            "PAL Robotics TALOS (reduced, 32 joints)",
-            ("leg_left_4_joint", "leg_right_4_joint"),
-        ),
-        RobotSpec(
-            "g1",
-            "g1_description/urdf/g1_29dof_rev_1_0.urdf",
-            None,
-            "left_ankle_roll_link",
-            "right_ankle_roll_link",
-            "Unitree G1, 29 joints",
-            ("left_knee_joint", "right_knee_joint"),
-        ),
-        RobotSpec(
-            "icub",
-            "icub_description/robots/icub_reduced.urdf",
-            "icub_description/srdf/icub.srdf",
-            "l_sole",
-            "r_sole",
-            "IIT iCub (reduced)",
-            ("l_knee", "r_knee"),
-            (-1.0, -1.0),
-        ),
-        RobotSpec(
-            "romeo",
-            "romeo_description/urdf/romeo.urdf",
-            "romeo_description/srdf/romeo.srdf",
-            "l_sole",
-            "r_sole",
-            "Aldebaran Romeo",
-            ("LKneePitch", "RKneePitch"),
-        ),
-        RobotSpec(
-            "bolt",
-            "bolt_description/robots/bolt.urdf",
-            "bolt_description/srdf/bolt.srdf",
-            "FL_FOOT",
-            "FR_FOOT",
-            "ODRI Bolt biped",
-            ("FL_KFE", "FR_KFE"),
-            (-1.0, -1.0),
-        ),
-        # The URDF limits the left knee to [-2.095, 0.7] rad and the right one to [0, 2.618]
-        # although both bend the same way (positive angle moves the foot backwards): 0.7 rad is
-        # the largest symmetric bend within both limits.
-        RobotSpec(
-            "simple_humanoid_classical",
-            "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
-            "simple_humanoid_description/srdf/simple_humanoid_classical.srdf",
-            "l_ankle",
-            "r_ankle",
-            "Simple humanoid (classical joint naming)",
-            ("LLEG_KNEE", "RLEG_KNEE"),
-            (0.7, 0.7),
-        ),
-        RobotSpec(
-            "human",
-            "human_description/robots/human.urdf",
-            None,
-            "left_foot",
-            "right_foot",
-            "Human body model",
-            ("left_knee_Z", "right_knee_Z"),
-        ),
-        RobotSpec(
-            "alexander",
-            "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
-            "alexander_description/srdf/alexander.srdf",
-            "LEFT_FOOT",
-            "RIGHT_FOOT",
-            "Alexander (lower body only)",
-            ("LEFT_KNEE_Y", "RIGHT_KNEE_Y"),
-        ),
-    )
-}
-
-
-def robot_names() -> list[str]:
-    return sorted(ROBOTS)
-
-
-def robot_spec(name: str) -> RobotSpec:
-    try:
-        return ROBOTS[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown robot {name!r}; valid robots: {', '.join(robot_names())}"
-        ) from None
-
-
-@functools.cache
-def data_root() -> Path:
-    """``.../share/example-robot-data`` of the installed example-robot-data distribution."""
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        raise RuntimeError(
-            "example-robot-data is not installed (pip install 'example-robot-data>=6,<7')"
-        ) from None
-    for f in dist.files or ():
-        if str(f).endswith("share/example-robot-data/package.xml"):
-            return Path(f.locate()).parent
-    raise RuntimeError(
-        "could not locate share/example-robot-data in the example-robot-data distribution"
-    )
-
-
-def urdf_path(name: str) -> Path:
-    p = data_root() / "robots" / robot_spec(name).urdf
-    if not p.exists():
-        raise FileNotFoundError(f"URDF of robot {name!r} not found at {p}")
-    return p
-
-
-def srdf_path(name: str) -> Path | None:
-    """The robot's SRDF (reference postures), or ``None`` if it has none."""
-    spec = robot_spec(name)
-    if spec.srdf is None:
-        return None
-    p = data_root() / "robots" / spec.srdf
-    if not p.exists():
-        raise FileNotFoundError(f"SRDF of robot {name!r} not found at {p}")
-    return p
-
-
-def package_dirs() -> list[str]:
-    """Search path for ``package://example-robot-data/...`` mesh URIs."""
-    return [str(data_root().parent)]
-
-
-# ----------------------------------------------------------------------------------------------
-# Loading
-# ----------------------------------------------------------------------------------------------
-
-
-def _valid(kind: str, name: str, valid: Iterable[str], owner: str | None = None) -> ValueError:
-    where = f" of {owner}" if owner else ""
-    return ValueError(f"unknown {kind} {name!r}{where}; valid {kind}s{where}: {', '.join(valid)}")
-
-
-def _posture_key(name: str) -> str:
-    """Posture names use hyphens (``half-sitting``); the SRDF's ``half_sitting`` is accepted too."""
-    return name.replace("_", "-")
-
-
-def read_srdf_postures(model: pin.Model, path: Path | str) -> dict[str, np.ndarray]:
-    """The ``group_state`` reference postures of an SRDF as pinocchio configuration vectors.
-
-    Each posture starts from ``pin.neutral(model)`` and sets the joints the SRDF names; joints the
-    model does not have (e.g. the arms in a lower-body-only URDF) are skipped. The root joint, if
-    given, holds ``(x, y, z, qx, qy, qz, qw)`` as pinocchio stores it. Names keep the SRDF spelling.
-    """
-    root = ET.parse(path).getroot()
-    postures: dict[str, np.ndarray] = {}
-    for gs in root.iter("group_state"):
-        q = pin.neutral(model)
-        for j in gs.iter("joint"):
-            jname, value = j.get("name"), j.get("value")
-            if value is None or not model.existJointName(jname):
-                continue
-            vals = np.array([float(x) for x in value.split()])
-            joint = model.joints[model.getJointId(jname)]
-            if vals.size != joint.nq:
-                raise ValueError(
-                    f"{path}: group_state {gs.get('name')!r} gives joint {jname!r} {vals.size} "
-                    f"values but the joint has nq = {joint.nq}"
-                )
-            q[joint.idx_q : joint.idx_q + joint.nq] = vals
-        if model.joints[1].nq == 7:
-            q[3:7] /= np.linalg.norm(q[3:7])
-        postures[gs.get("name")] = q
-    return postures
-
-
-@dataclass(frozen=True, eq=False)
-class Robot:
-    """A robot loaded from example-robot-data: its spec, its free-floating pinocchio model and its
-    named postures (pinocchio configuration vectors, read-only)."""
-
-    spec: RobotSpec
-    model: pin.Model = field(repr=False)
-    postures: Mapping[str, np.ndarray] = field(repr=False)
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def nq(self) -> int:
-        return self.model.nq
-
-    @property
-    def nv(self) -> int:
-        return self.model.nv
-
-    @property
-    def n_joints(self) -> int:
-        """Number of internal (shape) velocities ``n``: ``Tbar`` has ``6 + n`` entries."""
-        return self.model.nv - 6
-
-    @property
-    def mass(self) -> float:
-        return float(sum(self.model.inertias[i].mass for i in range(1, self.model.njoints)))
-
-    @property
-    def posture_names(self) -> tuple[str, ...]:
-        return tuple(self.postures)
-
-    @property
-    def foot_frames(self) -> tuple[str, str]:
-        return (self.spec.left_foot, self.spec.right_foot)
-
-    def posture_name(self, name: str) -> str:
-        """The canonical (hyphenated) name of a posture; ValueError listing the valid ones."""
-        key = _posture_key(name)
-        if key not in self.postures:
-            raise _valid("posture", name, self.postures, self.name)
-        return key
-
-    def posture(self, name: str) -> np.ndarray:
-        """A writable copy of the named posture (``neutral``, ``bent-knees``, SRDF postures)."""
-        return self.postures[self.posture_name(name)].copy()
-
-    def new_data(self) -> pin.Data:
-        return self.model.createData()
-
-    def joint_id(self, name: str) -> int:
-        if not self.model.existJointName(name):
-            raise _valid("joint", name, list(self.model.names)[1:], self.name)
-        return int(self.model.getJointId(name))
-
-    def frame_id(self, name: str) -> int:
-        if not self.model.existFrame(name):
-            raise _valid("frame", name, [f.name for f in self.model.frames], self.name)
-        return int(self.model.getFrameId(name))
-
-    def subtree(self, joint: str | int) -> tuple[int, ...]:
-        """Joint ids of ``joint`` and of every joint (hence body) below it in the kinematic tree."""
-        jid = self.joint_id(joint) if isinstance(joint, str) else int(joint)
-        if not 0 < jid < self.model.njoints:
-            raise ValueError(f"joint id must be in 1..{self.model.njoints - 1}, got {jid}")
-        return tuple(int(i) for i in self.model.subtrees[jid])
-
-    def leg_root(self, side: str) -> int:
-        """Id of a leg's first joint: the child of the free flyer whose subtree holds the foot."""
-        foot = {"left": self.spec.left_foot, "right": self.spec.right_foot}.get(side)
-        if foot is None:
-            raise _valid("leg side", side, ("left", "right"))
-        jid = int(self.model.frames[self.frame_id(foot)].parentJoint)
-        while int(self.model.parents[jid]) != 1:
-            jid = int(self.model.parents[jid])
-            if jid <= 1:
-                raise ValueError(f"{self.name}: foot frame {foot!r} is not below a leg joint")
-        return jid
-
-    def leg_joints(self, side: str) -> tuple[int, ...]:
-        """Joint ids of one leg (its root joint and everything below it)."""
-        return self.subtree(self.leg_root(side))
-
-
-def _bent_knees(model: pin.Model, spec: RobotSpec) -> np.ndarray:
-    q = pin.neutral(model)
-    for jname, angle in zip(spec.knees, spec.knee_bend, strict=True):
-        if not model.existJointName(jname):
-            raise ValueError(f"{spec.name}: knee joint {jname!r} is not in the model")
-        joint = model.joints[model.getJointId(jname)]
-        lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
-        if joint.nq != 1 or not lo <= angle <= hi:
-            raise ValueError(
-                f"{spec.name}: knee bend {angle} rad of {jname!r} is outside its limits "
-                f"[{lo}, {hi}]"
-            )
-        q[joint.idx_q] = angle
-    return q
-
-
-@functools.cache
-def load_robot(name: str) -> Robot:
-    """Load a robot as a free-floating pinocchio model (``JointModelFreeFlyer`` root), cached.
-
-    Postures: ``neutral`` (``pin.neutral``), ``bent-knees`` (both knees bent by the spec's
-    ``knee_bend``), and every SRDF ``group_state`` (``half-sitting`` etc.). Only the kinematic and
-    inertial model is built; meshes are not needed for it.
-    """
-    spec = robot_spec(name)
-    model = pin.buildModelFromUrdf(str(urdf_path(name)), pin.JointModelFreeFlyer())
-    postures = {"neutral": pin.neutral(model), "bent-knees": _bent_knees(model, spec)}
-    srdf = srdf_path(name)
-    if srdf is not None:
-        for pname, q in read_srdf_postures(model, srdf).items():
-            postures.setdefault(_posture_key(pname), q)
-    for q in postures.values():
-        q.setflags(write=False)
-    return Robot(spec, model, MappingProxyType(postures))
-
-
-def _robot(robot: Robot | str) -> Robot:
-    return load_robot(robot) if isinstance(robot, str) else robot
-
-
-def _config(robot: Robot, q) -> np.ndarray:
-    if isinstance(q, str):
-        return robot.posture(q)
-    q = np.asarray(q, dtype=float)
-    if q.shape != (robot.nq,):
-        raise ValueError(f"q of {robot.name} must have shape ({robot.nq},), got {q.shape}")
-    return q
 
 
 # ----------------------------------------------------------------------------------------------

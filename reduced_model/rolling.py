@@ -19,24 +19,40 @@ Reading of ``ad`` in Eq. (36)-(41)
 
 State vector (per batch element): ``[q (4, w x y z), p (3), r_0 (2), w (k)]`` with ``q, p`` the
 body pose in the world, ``r_0`` the contact trail on the floor integrated from Eq. (32)-(34) and
-``w`` the rolling velocities of Eq. (35) (``k = 3`` free spin, ``k = 2`` no spin).
+``w`` the rolling velocities of Eq. (35) (``k = 3`` free spin, ``k = 2`` no spin). The state's
+layout, the initial state, the stop reasons and the run's record are in
+:mod:`reduced_model.rolling_state` (re-exported here); this module is Theorem 1 and its
+integration with events (:func:`simulate_rolling`, in named pieces: the right-hand side with its
+non-finite guard, the stop events, the integration with non-finite recovery, the sampling).
+The terms and the integrator share this module on purpose: the perturbation tests replace
+``reduced_model.rolling._ad_matrix`` and must reach both the reference and the fast path.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from scipy.integrate import solve_ivp
 
 from . import _batch as B
 from .body import GRAVITY, RigidBody
 from .foot import FootSurface
-from .spatial import matrix_to_quat, quat_normalize, quat_to_matrix
+from .rolling_state import (
+    SPIN_MODES,
+    Q,
+    RollingResult,
+    SpinMode,
+    StopReason,
+    initial_state,
+    n_rolling_dofs,
+    state_table,
+)
+from .spatial import quat_normalize, quat_to_matrix
 
 __all__ = [
+    "SpinMode",
     "SPIN_MODES",
     "n_rolling_dofs",
     "RollingTerms",
@@ -49,19 +65,6 @@ __all__ = [
     "simulate_rolling",
     "StopReason",
 ]
-
-SPIN_MODES = ("free", "no_spin")
-
-Q, P, R0, W = slice(0, 4), slice(4, 7), slice(7, 9), slice(9, None)
-
-
-def n_rolling_dofs(spin: str) -> int:
-    """Number of columns of ``X`` (Eq. 35): 3 with free spin, 2 without rotation about ``w_z``."""
-    if spin == "free":
-        return 3
-    if spin == "no_spin":
-        return 2
-    raise ValueError(f"unknown spin mode {spin!r}; expected one of {SPIN_MODES}")
 
 
 def twist_basis(R_b0: np.ndarray, r_1: np.ndarray, k: int = 3) -> np.ndarray:
@@ -85,7 +88,7 @@ def contact_point_velocity(S: np.ndarray, n: np.ndarray, w_b: np.ndarray) -> np.
     return np.linalg.solve(M, rhs[..., None])[..., 0]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class RollingTerms:
     """Every intermediate of Theorem 1 at a state, for inspection, tests and the fast path."""
 
@@ -160,7 +163,20 @@ def rolling_terms(
         W = W + W_applied
     rhs = B.matvec(XT, W) - B.matvec(C, w)
     wdot = np.linalg.solve(Ibar, rhs[..., None])[..., 0]
-    return RollingTerms(R, r_1, g_1, S, X, Xdot, T, r_1dot, Ibar, C, W, wdot)
+    return RollingTerms(
+        R=R,
+        r_1=r_1,
+        g_1=g_1,
+        S=S,
+        X=X,
+        Xdot=Xdot,
+        T=T,
+        r_1dot=r_1dot,
+        Ibar=Ibar,
+        C=C,
+        W=W,
+        wdot=wdot,
+    )
 
 
 def rolling_rhs(terms: RollingTerms, y: np.ndarray) -> np.ndarray:
@@ -192,232 +208,15 @@ def _w_from_T(terms: RollingTerms, k: int) -> np.ndarray:
 # Reference integrator with events
 # ----------------------------------------------------------------------------------------------
 
-
-class StopReason:
-    DURATION = "duration"
-    LEFT_SURFACE = "left_usable_surface"
-    TIP_OVER = "tip_over"
-    LIFT_OFF = "lift_off"
-    FRICTION = "friction_cone_exceeded"
-    STRIKE = "foot_strike"
-    NON_FINITE = "non_finite_state"
-    SOLVER = "solver_failure"
+#: An event function of ``solve_ivp``: ``g(t, y)``, a stop when it crosses zero downwards.
+Event = Callable[[float, np.ndarray], float]
 
 
-def initial_state(
-    body: RigidBody,
-    stance: str,
-    orientation,
-    angular_velocity,
-    *,
-    spin: str = "free",
-    contact=None,
-    position=None,
-    height_tol: float = 1e-9,
-) -> np.ndarray:
-    """State vector for a body resting on foot ``stance`` with ``orientation`` (quaternion
-    ``(w, x, y, z)`` or 3x3) and world angular velocity ``angular_velocity`` (rad/s).
-
-    Give either the contact point on the floor ``contact = (x, y)`` or ``(x, y, z)`` with ``z = 0``,
-    or the body ``position`` (its origin in the world). A position that makes the foot penetrate or
-    float above the floor by more than ``height_tol`` metres is an error, not silently corrected.
-    """
-    k = n_rolling_dofs(spin)
-    foot = body.foot(stance)
-    o = np.asarray(orientation, dtype=float)
-    if o.shape == (4,):
-        if not np.all(np.isfinite(o)) or np.linalg.norm(o) < 1e-12:
-            raise ValueError(f"initial orientation quaternion is invalid: {o.tolist()}")
-        Rm = quat_to_matrix(quat_normalize(o))
-    elif o.shape == (3, 3):
-        Rm = o
-    else:
-        raise ValueError(
-            f"initial orientation must be a quaternion (w, x, y, z), got shape {o.shape}"
-        )
-    w = np.asarray(angular_velocity, dtype=float)
-    if w.shape != (3,) or not np.all(np.isfinite(w)):
-        raise ValueError(
-            f"initial angular_velocity must be a finite 3-vector (rad/s, world), got {w.tolist()}"
-        )
-    if k == 2 and abs(w[2]) > 1e-12:
-        raise ValueError(
-            f"spin mode 'no_spin' forbids rotation about the floor normal, but the initial "
-            f"angular_velocity has w_z = {w[2]} rad/s"
-        )
-    r_1 = foot.contact_point(Rm)
-    if (contact is None) == (position is None):
-        raise ValueError("give exactly one of `contact` (on the floor) or `position` (body origin)")
-    if contact is not None:
-        c = np.asarray(contact, dtype=float)
-        if c.shape == (3,):
-            if abs(c[2]) > height_tol:
-                state = "floats above" if c[2] > 0 else "penetrates"
-                raise ValueError(
-                    f"initial contact point z = {c[2]} m {state} the floor (tolerance {height_tol} m)"
-                )
-            c = c[:2]
-        if c.shape != (2,):
-            raise ValueError(
-                f"initial contact must be (x, y) or (x, y, 0), got {np.asarray(contact).tolist()}"
-            )
-        p = np.array([c[0], c[1], 0.0]) - Rm @ r_1
-    else:
-        p = np.asarray(position, dtype=float)
-        if p.shape != (3,):
-            raise ValueError(f"initial position must be a 3-vector, got shape {p.shape}")
-        h = p[2] + Rm[2] @ r_1
-        if abs(h) > height_tol:
-            state = "floats above" if h > 0 else "penetrates"
-            raise ValueError(
-                f"initial position puts foot {stance!r} at height {h:.3g} m: it {state} the floor "
-                f"(tolerance {height_tol} m)"
-            )
-        c = (p + Rm @ r_1)[:2]
-    for name, other in body.feet.items():
-        if name == stance:
-            continue
-        h = p[2] + Rm[2] @ other.contact_point(Rm)
-        if h < -height_tol:
-            raise ValueError(f"initial state puts foot {name!r} {-h:.3g} m below the floor")
-    return np.concatenate([matrix_to_quat(Rm), p, c, w[:k]])
+class _NonFinite(Exception):
+    """Raised by the right-hand side at the time ``args[0]`` where the state turned non-finite."""
 
 
-@dataclass
-class RollingResult:
-    """A rolling run: samples, stop reason and the quantities needed for a summary."""
-
-    t: np.ndarray
-    y: np.ndarray
-    spin: str
-    stance: str
-    stop_reason: str
-    stop_time: float
-    message: str
-    body: RigidBody
-    g: float
-    table: pd.DataFrame = field(repr=False, default=None)
-    n_rhs: int = 0
-
-    @property
-    def final_contact(self) -> np.ndarray:
-        return self.table[["contact_floor_x_m", "contact_floor_y_m"]].to_numpy()[-1]
-
-    def summary(self) -> dict:
-        tab = self.table
-        E = tab["energy_J"].to_numpy()
-        return {
-            "stop_reason": self.stop_reason,
-            "stop_time_s": float(self.stop_time),
-            "message": self.message,
-            "final_contact_floor_m": self.final_contact.tolist(),
-            "final_contact_foot_m": tab[
-                ["contact_foot_x_m", "contact_foot_y_m", "contact_foot_z_m"]
-            ]
-            .to_numpy()[-1]
-            .tolist(),
-            "energy_initial_J": float(E[0]),
-            "energy_drift_rel": float(np.max(np.abs(E - E[0])) / abs(E[0])),
-            "max_height_residual_m": float(tab["height_residual_m"].abs().max()),
-            "max_slip_speed_m_s": float(tab["slip_speed_m_s"].max()),
-            "max_trail_residual_m": float(tab["trail_residual_m"].max()),
-            "min_normal_force_N": float(tab["normal_force_N"].min()),
-            "max_friction_ratio": float(tab["friction_ratio"].max()),
-            "n_rhs_evaluations": int(self.n_rhs),
-        }
-
-
-def _state_table(body: RigidBody, stance: str, k: int, t, Y, g, W_applied_fn) -> pd.DataFrame:
-    foot = body.foot(stance)
-    I = body.inertia
-    Wa = None
-    if W_applied_fn is not None:
-        Wa = np.stack([W_applied_fn(ti, yi) for ti, yi in zip(t, Y, strict=True)])
-    terms = rolling_terms(Y, I, body.mass, body.com, foot, k, g=g, W_applied=Wa)
-    R = terms.R
-    p = Y[:, P]
-    r0_geo = p + B.matvec(R, terms.r_1)
-    com_w = p + B.matvec(R, np.broadcast_to(body.com, p.shape))
-    w_world = B.matvec(R, terms.T[:, :3])
-    KE = 0.5 * B.dot(terms.T, B.matvec(I, terms.T))
-    PE = body.mass * g * com_w[:, 2]
-    Wc = contact_wrench(terms, I)
-    f_world = B.matvec(R, Wc[:, 3:])
-    fn = f_world[:, 2]
-    ft = np.linalg.norm(f_world[:, :2], axis=1)
-    slip = np.linalg.norm(B.matvec(R, terms.T[:, 3:] + B.cross(terms.T[:, :3], terms.r_1)), axis=1)
-    cols = {
-        "t_s": t,
-        "q_w": Y[:, 0],
-        "q_x": Y[:, 1],
-        "q_y": Y[:, 2],
-        "q_z": Y[:, 3],
-        "p_x_m": p[:, 0],
-        "p_y_m": p[:, 1],
-        "p_z_m": p[:, 2],
-        "w_x_rad_s": w_world[:, 0],
-        "w_y_rad_s": w_world[:, 1],
-        "w_z_rad_s": w_world[:, 2],
-        "v_b_x_m_s": terms.T[:, 3],
-        "v_b_y_m_s": terms.T[:, 4],
-        "v_b_z_m_s": terms.T[:, 5],
-        "com_x_m": com_w[:, 0],
-        "com_y_m": com_w[:, 1],
-        "com_z_m": com_w[:, 2],
-        "contact_foot_x_m": terms.r_1[:, 0],
-        "contact_foot_y_m": terms.r_1[:, 1],
-        "contact_foot_z_m": terms.r_1[:, 2],
-        "contact_floor_x_m": r0_geo[:, 0],
-        "contact_floor_y_m": r0_geo[:, 1],
-        "trail_int_x_m": Y[:, 7],
-        "trail_int_y_m": Y[:, 8],
-        "kinetic_J": KE,
-        "potential_J": PE,
-        "energy_J": KE + PE,
-        "normal_force_N": fn,
-        "tangential_force_N": ft,
-        "friction_ratio": np.where(fn > 0, ft / np.maximum(fn, 1e-300), np.inf),
-        "height_residual_m": r0_geo[:, 2],
-        "slip_speed_m_s": slip,
-        "trail_residual_m": np.linalg.norm(Y[:, 7:9] - r0_geo[:, :2], axis=1),
-    }
-    return pd.DataFrame(cols)
-
-
-def simulate_rolling(
-    body: RigidBody,
-    stance: str,
-    y0: np.ndarray,
-    *,
-    spin: str = "free",
-    duration: float = 1.0,
-    sample_dt: float | None = 0.01,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
-    g: float = GRAVITY,
-    applied_wrench: Callable[[float, np.ndarray], np.ndarray] | None = None,
-    strike_feet: tuple[str, ...] | None = None,
-    stop_on_strike: bool = True,
-    max_lean_deg: float = 60.0,
-    friction: float | None = None,
-    t0: float = 0.0,
-    max_step: float = np.inf,
-    strike_tol: float = 1e-9,
-) -> RollingResult:
-    """Integrate Theorem 1 (Eq. 36) from state ``y0`` (see :func:`initial_state`) with DOP853.
-
-    The run stops with a stated reason when the model's assumptions end: the contact leaves the
-    foot's usable surface, the body leans more than ``max_lean_deg`` from the vertical through the
-    contact (tip-over), the normal contact force would become negative (lift-off), the tangential
-    force would leave the friction cone of coefficient ``friction`` (if given), another foot in
-    ``strike_feet`` (default: every other foot of the body) reaches the floor, the state turns
-    non-finite, or ``duration`` is reached.
-
-    ``applied_wrench(t, y)``: optional extra wrench on the body, body frame, about the body origin,
-    (torque, force), e.g. ankle actuation (Section IV-C).
-    """
-    k = n_rolling_dofs(spin)
-    foot = body.foot(stance)
+def _check_run_inputs(y0, k: int, spin: SpinMode, duration, sample_dt, friction) -> np.ndarray:
     y0 = np.asarray(y0, dtype=float)
     if y0.shape != (9 + k,):
         raise ValueError(f"state must have length {9 + k} for spin mode {spin!r}, got {y0.shape}")
@@ -427,18 +226,23 @@ def simulate_rolling(
         raise ValueError(f"sample_dt must be positive, got {sample_dt}")
     if friction is not None and not friction > 0:
         raise ValueError(f"friction coefficient must be positive, got {friction}")
-    if strike_feet is None:
-        strike_feet = tuple(n for n in body.feet if n != stance)
-    others = [body.foot(n) for n in strike_feet]
+    return y0
+
+
+def _terms_function(body: RigidBody, foot: FootSurface, k: int, g: float, applied_wrench):
+    """``terms_at(t, y)``: Theorem 1's terms at one state, with the applied wrench at ``(t, y)``."""
     I = body.inertia
-    counter = {"n": 0}
 
     def terms_at(t, y):
         Wa = None if applied_wrench is None else np.asarray(applied_wrench(t, y), dtype=float)
         return rolling_terms(y, I, body.mass, body.com, foot, k, g=g, W_applied=Wa)
 
-    class _NonFinite(Exception):
-        pass
+    return terms_at
+
+
+def _guarded_rhs(terms_at, counter: dict):
+    """The ODE right-hand side; counts its calls and raises :class:`_NonFinite` at a non-finite
+    state or derivative (so the run can be cut at the last finite accepted step)."""
 
     def rhs(t, y):
         counter["n"] += 1
@@ -449,6 +253,24 @@ def simulate_rolling(
         if not np.all(np.isfinite(dy)):
             raise _NonFinite(t)
         return dy
+
+    return rhs
+
+
+def _stop_events(
+    body: RigidBody,
+    foot: FootSurface,
+    terms_at,
+    *,
+    max_lean_deg: float,
+    friction: float | None,
+    strike_feet: tuple[str, ...],
+    stop_on_strike: bool,
+) -> tuple[list[Event], list[str]]:
+    """The events that end the model's assumptions, with the stop reason each one reports:
+    contact off the usable surface, tip-over, lift-off (Eq. 37's normal force), the friction cone
+    (if ``friction``), and a strike of each foot in ``strike_feet`` (``"foot_strike:<foot>"``)."""
+    I = body.inertia
 
     def ev_surface(t, y):
         R = quat_to_matrix(quat_normalize(y[Q]))
@@ -485,7 +307,8 @@ def simulate_rolling(
         ev_friction.terminal, ev_friction.direction = True, -1
         events.append(ev_friction)
         names.append(StopReason.FRICTION)
-    for nm, other in zip(strike_feet, others, strict=True):
+    for nm in strike_feet:
+        other = body.foot(nm)
 
         def ev_strike(t, y, other=other):
             R = quat_to_matrix(quat_normalize(y[Q]))
@@ -494,7 +317,10 @@ def simulate_rolling(
         ev_strike.terminal, ev_strike.direction = stop_on_strike, -1
         events.append(ev_strike)
         names.append(f"{StopReason.STRIKE}:{nm}")
+    return events, names
 
+
+def _check_initial_events(events, names, t0: float, y0: np.ndarray, strike_tol: float) -> None:
     for ev, name in zip(events, names, strict=True):
         v0 = ev(t0, y0)
         # A foot that has just been left after an impact starts on the floor (height ~0, rising).
@@ -504,8 +330,14 @@ def simulate_rolling(
                 f"initial state already violates the condition '{name}' (value {v0:.3g})"
             )
 
-    t_end = t0 + duration
-    reason, message = StopReason.DURATION, "reached the requested duration"
+
+def _integrate(rhs, events, t0: float, t_end: float, y0: np.ndarray, **solver):
+    """DOP853 with dense output from ``t0`` to ``t_end``, with non-finite recovery.
+
+    Returns ``(sol, reason, message)``: ``reason`` is :attr:`StopReason.NON_FINITE` if the state
+    turned non-finite (``sol`` then ends at the last accepted finite step), else ``DURATION``
+    (events and solver failures are read from ``sol`` by :func:`_stop`).
+    """
     # Event functions are evaluated at every accepted step; this one records the last accepted
     # (finite) time, so that a run whose state turns non-finite can be re-integrated up to it.
     accepted = {"t": t0}
@@ -521,15 +353,13 @@ def simulate_rolling(
             (t0, t_stop_at),
             y0,
             method="DOP853",
-            rtol=rtol,
-            atol=atol,
             dense_output=True,
             events=[*events, ev_track],
-            max_step=max_step,
+            **solver,
         )
 
     try:
-        sol = integrate(t_end)
+        return integrate(t_end), StopReason.DURATION, "reached the requested duration"
     except _NonFinite as exc:
         t_bad = float(exc.args[0])
         t_ok = accepted["t"]
@@ -539,31 +369,131 @@ def simulate_rolling(
             ) from None
         sol = integrate(t_ok)  # deterministic: the same accepted steps, now ending before t_bad
         sol.status = 2
-        reason = StopReason.NON_FINITE
         message = (
             f"the state became non-finite at t = {t_bad:.6f} s; trajectory kept up to the "
             f"last accepted step, t = {t_ok:.6f} s"
         )
+        return sol, StopReason.NON_FINITE, message
+
+
+def _stop(sol, names: list[str], reason: str, message: str):
+    """``(reason, message, t_stop, index of the terminal event or None)`` of a finished solve."""
     if sol.status == -1:
         reason, message = StopReason.SOLVER, sol.message
     t_stop = float(sol.t[-1])
+    idx = None
     if sol.status == 1:
-        hits = [(te[0], i) for i, te in enumerate(sol.t_events[: len(events)]) if len(te)]
+        hits = [(te[0], i) for i, te in enumerate(sol.t_events[: len(names)]) if len(te)]
         t_hit, idx = min(hits)
         reason = names[idx]
         message = f"event '{reason}' at t = {t_hit:.6f} s"
         t_stop = float(t_hit)
-    dense = sol.sol
+    return reason, message, t_stop, idx
 
+
+def _sample_times(t0: float, t_stop: float, sample_dt: float | None, steps: np.ndarray):
+    """Every ``sample_dt`` from ``t0``, plus ``t_stop``; the solver's own steps if ``None``."""
     if sample_dt is None:
-        ts = sol.t
-    else:
-        n = int(np.floor((t_stop - t0) / sample_dt + 1e-9))
-        ts = t0 + sample_dt * np.arange(n + 1)
-        if ts[-1] < t_stop - 1e-12:
-            ts = np.append(ts, t_stop)
-    Y = dense(ts).T if len(ts) > 1 else y0[None, :]
-    if sol.status == 1:
+        return steps
+    n = int(np.floor((t_stop - t0) / sample_dt + 1e-9))
+    ts = t0 + sample_dt * np.arange(n + 1)
+    if ts[-1] < t_stop - 1e-12:
+        ts = np.append(ts, t_stop)
+    return ts
+
+
+def _sample(body, stance, k, sol, idx, ts, y0, g, applied_wrench):
+    """States at ``ts`` from the dense output (the event state at a terminal event) and their
+    table (:func:`reduced_model.rolling_state.state_table`)."""
+    Y = sol.sol(ts).T if len(ts) > 1 else y0[None, :]
+    if idx is not None:
         Y[-1] = sol.y_events[idx][0]
-    table = _state_table(body, stance, k, ts, Y, g, applied_wrench)
-    return RollingResult(ts, Y, spin, stance, reason, t_stop, message, body, g, table, counter["n"])
+    Wa = None
+    if applied_wrench is not None:
+        Wa = np.stack([applied_wrench(ti, yi) for ti, yi in zip(ts, Y, strict=True)])
+    I = body.inertia
+    terms = rolling_terms(Y, I, body.mass, body.com, body.foot(stance), k, g=g, W_applied=Wa)
+    W_c = contact_wrench(terms, I)
+    table = state_table(body, ts, Y, R=terms.R, r_1=terms.r_1, T=terms.T, W_c=W_c, g=g)
+    return Y, table
+
+
+def simulate_rolling(
+    body: RigidBody,
+    stance: str,
+    y0: np.ndarray,
+    *,
+    spin: SpinMode = "free",
+    duration: float = 1.0,
+    sample_dt: float | None = 0.01,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    g: float = GRAVITY,
+    applied_wrench: Callable[[float, np.ndarray], np.ndarray] | None = None,
+    strike_feet: tuple[str, ...] | None = None,
+    stop_on_strike: bool = True,
+    max_lean_deg: float = 60.0,
+    friction: float | None = None,
+    t0: float = 0.0,
+    max_step: float = np.inf,
+    strike_tol: float = 1e-9,
+) -> RollingResult:
+    """Integrate Theorem 1 (Eq. 36) from state ``y0`` (see :func:`initial_state`) with DOP853.
+
+    The run stops with a stated reason when the model's assumptions end: the contact leaves the
+    foot's usable surface, the body leans more than ``max_lean_deg`` from the vertical through the
+    contact (tip-over), the normal contact force would become negative (lift-off), the tangential
+    force would leave the friction cone of coefficient ``friction`` (if given), another foot in
+    ``strike_feet`` (default: every other foot of the body) reaches the floor, the state turns
+    non-finite, or ``duration`` is reached.
+
+    ``applied_wrench(t, y)``: optional extra wrench on the body, body frame, about the body origin,
+    (torque, force), e.g. ankle actuation (Section IV-C).
+
+    Raises:
+        ValueError: for an invalid input or an initial state that already violates a stop condition.
+        RuntimeError: if the state is non-finite before the first accepted step.
+    """
+    k = n_rolling_dofs(spin)
+    foot = body.foot(stance)
+    y0 = _check_run_inputs(y0, k, spin, duration, sample_dt, friction)
+    if strike_feet is None:
+        strike_feet = tuple(n for n in body.feet if n != stance)
+    counter = {"n": 0}
+    terms_at = _terms_function(body, foot, k, g, applied_wrench)
+    events, names = _stop_events(
+        body,
+        foot,
+        terms_at,
+        max_lean_deg=max_lean_deg,
+        friction=friction,
+        strike_feet=strike_feet,
+        stop_on_strike=stop_on_strike,
+    )
+    _check_initial_events(events, names, t0, y0, strike_tol)
+    sol, reason, message = _integrate(
+        _guarded_rhs(terms_at, counter),
+        events,
+        t0,
+        t0 + duration,
+        y0,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+    )
+    reason, message, t_stop, idx = _stop(sol, names, reason, message)
+    ts = _sample_times(t0, t_stop, sample_dt, sol.t)
+    Y, table = _sample(body, stance, k, sol, idx, ts, y0, g, applied_wrench)
+    return RollingResult(
+        t=ts,
+        y=Y,
+        spin=spin,
+        stance=stance,
+        stop_reason=reason,
+        stop_time=t_stop,
+        message=message,
+        body=body,
+        g=g,
+        table=table,
+        n_rhs=counter["n"],
+    )

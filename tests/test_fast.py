@@ -103,3 +103,32 @@ def test_fast_path_errors():
         batched_rollout(body, foot, y0, method="euler")
     with pytest.raises(ValueError, match="w_z = 0"):
         batched_initial_states(body, foot, [1, 0, 0, 0], [[0.1, 0.2, 0.3]], spin="no_spin")
+
+
+def test_dop853_tableau_is_scipys_to_the_last_bit():
+    """The project's DOP853 tableau (reduced_model.dop853) equals SciPy's private transcription
+    exactly. (The test may import SciPy's private module; the library does not.)"""
+    from scipy.integrate._ivp import dop853_coefficients as scipy_dop
+
+    from reduced_model import dop853
+
+    n = scipy_dop.N_STAGES
+    assert dop853.N_STAGES == n == 12
+    np.testing.assert_array_equal(dop853.A, scipy_dop.A[:n, :n])
+    np.testing.assert_array_equal(dop853.B, scipy_dop.B)
+    np.testing.assert_array_equal(dop853.C, scipy_dop.C[:n])
+
+
+def test_dop853_tableau_order_conditions():
+    """Sanity of the tableau: explicit (strictly lower triangular), row sums ``c_i = sum_j a_ij``,
+    and the first quadrature conditions of order 8, ``sum_i b_i c_i^(k-1) = 1/k`` for k = 1..8
+    (to the rounding of 30-digit constants in doubles)."""
+    from reduced_model import dop853
+
+    A, b, c = dop853.A, dop853.B, dop853.C
+    np.testing.assert_array_equal(np.triu(A), 0.0)
+    np.testing.assert_allclose(A.sum(axis=1), c, rtol=0, atol=1e-14)
+    for k in range(1, 9):
+        np.testing.assert_allclose(b @ c ** (k - 1), 1.0 / k, rtol=0, atol=1e-14)
+    # a third-order condition coupling A and b: b^T A c = 1/6
+    np.testing.assert_allclose(b @ A @ c, 1 / 6, rtol=0, atol=1e-14)

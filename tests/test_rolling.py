@@ -391,3 +391,24 @@ def test_non_finite_state_stops_with_reason(monkeypatch):
     assert "non-finite" in res.message
     assert 0.2 < res.stop_time <= 0.3 + 1e-9
     assert np.all(np.isfinite(res.y))
+
+
+def test_stop_reasons_are_the_strings_users_see():
+    """StopReason is a StrEnum: its members compare, format and serialise as today's strings."""
+    import json
+
+    from reduced_model.rolling import StopReason
+
+    assert [r.value for r in StopReason] == [
+        "duration",
+        "left_usable_surface",
+        "tip_over",
+        "lift_off",
+        "friction_cone_exceeded",
+        "foot_strike",
+        "non_finite_state",
+        "solver_failure",
+    ]
+    assert StopReason.TIP_OVER == "tip_over" and f"{StopReason.STRIKE}:left" == "foot_strike:left"
+    assert json.dumps({"r": StopReason.DURATION}) == '{"r": "duration"}'
+    assert str(StopReason.LIFT_OFF) == "lift_off"
