@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import http.server
+import os
 import shutil
 import threading
 import time
@@ -34,8 +35,10 @@ ARGS = [
 VIEWPORT = {"width": 1400, "height": 900}
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
 
+if not CHROMIUM.exists() and os.environ.get("CI"):
+    raise RuntimeError(f"{CHROMIUM} is missing: .ci/run and `make test` install Debian's chromium")
 pytestmark = pytest.mark.skipif(
-    not CHROMIUM.exists(), reason="Debian's chromium is not installed (.ci/run installs it)"
+    not CHROMIUM.exists(), reason="Debian's chromium is not installed (`make test` installs it)"
 )
 
 
