@@ -254,3 +254,226 @@ def test_fidelity_maps_draw_lines_heatmaps_and_small_multiples(tmp_path, n_param
     assert (ok["breaks"] == (ok["mean"] > 0.05)).all() and s[s["n_failed"] > 0]["breaks"].all()
     figs = plot_study(s, study, tmp_path)
     assert len(figs) == 1 and figs[0][1].stat().st_size > 10_000
+
+
+# ----------------------------------------------------------------------------------------------
+# the bundled studies (b), (c), (d): point functions on tiny points (real computation)
+# ----------------------------------------------------------------------------------------------
+
+
+def _case(data: dict):
+    from validation.cases import parse_validation_case
+
+    return parse_validation_case(data, "test case")
+
+
+def _section5_case(**mujoco):
+    from reduced_model.case import load_toml
+    from validation.cases import resolve_case_path
+
+    data = load_toml(resolve_case_path("section5_optimum"))
+    data["mujoco"] = {**data.get("mujoco", {}), **mujoco}
+    data.pop("tolerances", None)
+    return _case(data)
+
+
+def test_work_precision_point_against_the_section5_case_runner():
+    """MuJoCo's end point from the point function (chunked bare mj_step) against the
+    section5_optimum case runner's own MuJoCo run (validation.compare's sampled simulate loop),
+    both measured from the target, which exact rolling reaches to 1e-13 m."""
+    from validation.kinds import run_case
+    from validation.studies.work_precision import mujoco_work_precision
+
+    case = _section5_case(timestep=1e-3, time_constant=0.002, integrator="RK4")
+    m = mujoco_work_precision(case)
+    assert m["mujoco_steps"] == 1000 and m["mujoco_wall_s"] > 0
+    assert m["time_constant_s"] == 0.002
+    ref = run_case(case).summary["metrics"]
+    assert ref["d_reduced_m"] < 1e-9  # exact rolling ends on the target
+    # the same MuJoCo model and start: the two loops differ only in MuJoCo's warm start
+    # (the sampled loop calls mj_forward between steps): 1e-6 mm of a ~0.1 mm error
+    assert m["endpoint_err_mm"] == pytest.approx(ref["d_mujoco_mm"], abs=1e-6, rel=1e-4)
+    assert 0.005 < m["endpoint_err_mm"] < 0.2  # MuJoCo's soft contact: not exact, not broken
+
+
+def test_fast_path_curve_converges_to_exact_rolling():
+    """The fixed-step fast path (DOP853 tableau, 2..64 steps) against the adaptive reference:
+    the error falls by orders of magnitude and ends at round-off, an independent integrator."""
+    from validation.studies.work_precision import fast_path_curve
+
+    f = fast_path_curve((2, 4, 8, 64), repeats=1).set_index("n_steps")
+    assert f["valid"].all() and (f["wall_s"] > 0).all()
+    e = f["endpoint_err_mm"]
+    assert e.loc[2] > e.loc[4] > e.loc[8] > e.loc[64]
+    assert e.loc[2] > 1e-3 and e.loc[64] < 1e-8  # mm: DOP853 at 64 steps is exact rolling
+
+
+def test_work_precision_study_rejects_a_time_constant_below_two_timesteps(tmp_path):
+    text = (
+        'name = "wp"\ncase = "section5_optimum"\npoint = "mujoco_work_precision"\n[vary]\n'
+        '"mujoco.timestep" = {values = [0.001]}\n"mujoco.time_constant" = {values = [0.001]}\n'
+    )
+    with pytest.raises(StudyError, match="time_constant"):
+        load_study(_study(tmp_path, text, name="wp.toml"))
+
+
+WALK = {
+    "name": "walk",
+    "validation": {"kind": "walking", "leg_share": 0.1, "foot_semi_axes": [0.12, 0.05, 0.015],
+                   "foot_lateral_radius_m": 0.167, "warmup": 4, "steps": 2, "seed": 7},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("leg_share", 1.2, "leg_share"),
+        ("leg_share", 0.0, "leg_share"),
+        ("steps", 1, "steps"),
+        ("foot_semi_axes", [0.12, 0.05], "foot_semi_axes"),
+        ("foot_lateral_radius_m", -0.1, "foot_lateral_radius_m"),
+        ("start_rate_sd_rad_s", -0.01, "start_rate_sd_rad_s"),
+        ("seed", -1, "seed"),
+        ("torso_height", 0.1, "torso_height"),
+    ],
+)
+def test_walking_kind_schema_errors_name_the_field(field, value, match):
+    from reduced_model.case import CaseError
+
+    data = {**WALK, "validation": {**WALK["validation"], field: value}}
+    with pytest.raises(CaseError, match=match):
+        _case(data)
+
+
+def test_walking_study_error_names_the_study_field(tmp_path):
+    case = Path(__file__).resolve().parents[1] / "validation/studies/walking_case.toml"
+    text = (
+        f'name = "w"\ncase = "{case}"\n[vary]\n"validation.leg_share" = {{values = [0.1, 1.5]}}\n'
+    )
+
+    with pytest.raises(StudyError, match="vary.validation.leg_share"):
+        load_study(_study(tmp_path, text, name="w.toml"))
+
+
+def test_walking_start_rates_are_seeded():
+    from validation.kinds.walking import WalkingParams
+
+    a, b = WalkingParams(seed=5), WalkingParams(seed=6)
+    assert a.start_rates() == WalkingParams(seed=5).start_rates() != b.start_rates()
+    assert WalkingParams(seed=0).start_rates() == (0.3, 0.44)  # mujoco_models.walk's defaults
+    assert WalkingParams(seed=5, start_rate_sd_rad_s=0.0).start_rates() == (0.3, 0.44)
+    lat, fwd = a.start_rates()
+    assert abs(lat - 0.3) < 0.1 and abs(fwd - 0.44) < 0.1  # 5 sd of 0.02
+
+
+def test_walking_point_walks_and_scores_both_predictors():
+    """A short walk (4 + 2 heel strikes) of the walking kind, scored by the walking issue's
+    causal predictor and closed loop; the sole's b follows the roll radius (b^2 / c)."""
+    from validation.studies.points import case_metrics
+
+    m = case_metrics(_case(WALK))
+    assert m["walked"] == 1.0 and m["steps_walked"] == 6.0
+    assert m["sole_roll_radius_m"] == pytest.approx(0.167, rel=1e-12)
+    assert (m["start_lateral_rate_rad_s"], m["start_forward_rate_rad_s"]) != (0.3, 0.44)
+    for who in ("causal", "closed"):
+        for q in ("step_time_ms", "landing_mm", "w_post_mrad_s"):
+            assert np.isfinite(m[f"{q}_{who}"]) and m[f"{q}_{who}"] > 0, (q, who)
+            assert np.isfinite(m[f"{q}_{who}_skill"])
+    # the causal predictor (re-started at every strike) predicts the step time far better than
+    # the closed loop that carries its own errors from step to step
+    assert m["step_time_ms_causal"] < m["step_time_ms_closed"]
+    assert m["closed_loop_ok"] == 1.0 and m["checks_failed"] == 0.0
+
+
+def test_reproduction_family_marks_a_newton_that_cannot_converge_as_solver_failed():
+    import dataclasses
+
+    from reduced_model import design
+    from validation.studies.section5_robustness import reproduction_family
+
+    setup = design.default_setup()
+    kw = dict(restart=False, check_optimum=False)
+    never = reproduction_family(setup, [-20.0], max_iter=0, **kw)
+    one = reproduction_family(setup, [-20.0, -19.0], max_iter=1, **kw)
+    for t in (never, one):
+        assert set(t["status"]) == {"solver_failed"}
+        assert np.isfinite(t["residual_m"]).all() and (t["residual_m"] > 1e-9).all()
+    assert never["moved_deg"].iloc[0] == 0.0 and never["reason"].iloc[0] == "max iterations"
+    assert (one["iterations"] == 1).all() and (one["reason"] == "max iterations").all()
+    # the same solver with room to converge: the found (roll, beta) put the adaptive reference
+    # integrator's (DOP853, events on) end point on the target at the paper's design point
+    ok = reproduction_family(setup, [-20.0], **kw).iloc[0]
+    assert ok["status"] == "converged" and ok["residual_m"] <= 1e-9
+    s = dataclasses.replace(setup, gamma_deg=(ok["roll_deg"], -20.0), beta_deg=ok["beta_deg"])
+    assert design.verify_with_reference(s, design.PAPER_OPTIMUM)["d_m"] < 1e-7
+
+
+def test_reproduction_family_start_outside_the_usable_surface_is_a_solver_failure():
+    """A start whose rollout leaves the usable foot surface cannot be evaluated: Newton does not
+    move, and the row says so (never 'no solution')."""
+    from reduced_model import design
+    from validation.studies.section5_robustness import newton_roll_beta
+
+    r = newton_roll_beta(design.default_setup(), -10.0, [-13.67, 54.27])
+    assert r["reason"] == "start invalid" and not r["converged"] and r["moved_deg"] == 0.0
+
+
+def test_robustness_table_moves_the_optimum_with_the_inertia():
+    from reduced_model import design
+    from validation.studies.section5_robustness import inertia_scaled, robustness_table
+
+    setup = design.default_setup()
+    t = robustness_table({"inertia_scale": (1.2,)}, setup)
+    assert list(t["parameter"]) == ["nominal", "inertia_scale"] and t["converged"].all()
+    row = t.iloc[1]
+    assert 0.1 < abs(row["dwidth_mm"]) < 50  # the inertia reaches the problem
+    # the scaled problem's optimum checked by the adaptive reference integrator
+    s = inertia_scaled(setup, 1.2)
+    np.testing.assert_allclose(s.body.J_com, 1.2 * setup.body.J_com, rtol=1e-15)
+    ref = design.verify_with_reference(s, [row["width_2ry_m"], row["speed_rad_s"]])
+    assert ref["d_m"] < 1e-7
+
+
+def test_breaking_region_check_is_two_sided():
+    from validation.report.section import Section
+    from validation.studies.section import _breaking_region_check
+
+    def passed(b):
+        sec = Section("s", "s", summary={"combinations": 4, "breaking_combinations": {"m": b}})
+        return all(c.passed for c in _breaking_region_check(sec, "m"))
+
+    assert [passed(b) for b in (0, 1, 3, 4)] == [False, True, True, False]
+
+
+def test_study_figures_draw_work_precision_and_the_family(tmp_path):
+    from validation.figures.studies import reproduction_figure, work_precision_figure
+    from validation.figures.style import save
+
+    wp = pd.DataFrame({
+        "mujoco.integrator": ["RK4", "RK4", "implicitfast"],
+        "mujoco.time_constant": [0.002, 0.002, 0.002],
+        "mujoco.timestep": [2.5e-4, 5e-4, 5e-4],
+        "endpoint_err_mm": [0.04, 0.05, np.nan],
+        "mujoco_wall_s": [0.06, 0.03, np.nan],
+        "status": ["ok", "ok", "failed"],
+    })  # fmt: skip
+    fast = pd.DataFrame({"n_steps": [2, 8], "wall_s": [4e-4, 4e-4],
+                         "endpoint_err_mm": [1e-2, 1e-6], "valid": True, "method": "rk8"})  # fmt: skip
+    fam = pd.DataFrame({"pitch_deg": [-20.0, -18.0, -10.0], "roll_deg": [-13.3, -13.7, -14.0],
+                        "beta_deg": [46.5, 54.3, 60.0], "residual_m": [1e-12, 1e-12, np.inf],
+                        "status": ["converged", "converged", "solver_failed"]})  # fmt: skip
+    for name, fig in (("wp", work_precision_figure(wp, fast, bound=0.1)),
+                      ("fam", reproduction_figure(fam))):  # fmt: skip
+        assert save(fig, tmp_path / f"{name}.png").stat().st_size > 10_000
+
+
+def test_bundled_studies_load_at_every_size():
+    from validation.studies.spec import bundled_studies
+
+    names = bundled_studies()
+    assert {"impact_fidelity", "work_precision", "walking_fidelity"} <= set(names)
+    assert "walking_case" not in names  # a case file kept beside its study is not a study
+    sizes = {"work_precision": (45, 12), "walking_fidelity": (81, 8)}
+    for name, (full, report) in sizes.items():
+        assert len(load_study(name).points) == full
+        assert len(load_study(name, "report").points) == report

@@ -1,5 +1,10 @@
 """``testbed study STUDY``: run a parameter study on dask.distributed, draw its fidelity maps, or
-benchmark the execution (``--bench``)."""
+benchmark the execution (``--bench``).
+
+A study file (``validation/studies/*.toml``) runs its points on Dask. ``section5_robustness``
+(study (d), :mod:`validation.studies.section5_robustness`) is a module study instead: the design
+problem re-solved on the reduced model's fast path (a few seconds), full size by default; it writes
+its two tables and figures beside ``--out``."""
 
 from __future__ import annotations
 
@@ -48,7 +53,11 @@ def run(args) -> int:
             print(json.dumps(res, indent=2))
         return 0
     if not args.study:
-        raise ValueError("give a STUDY; bundled studies: " + ", ".join(bundled_studies()))
+        raise ValueError(
+            "give a STUDY; bundled studies: " + ", ".join([*bundled_studies(), *MODULE_STUDIES])
+        )
+    if args.study in MODULE_STUDIES:
+        return MODULE_STUDIES[args.study](args)
     study = load_study(args.study, args.size)
     out = _out(args, study)
     if args.check:
@@ -76,6 +85,55 @@ def run(args) -> int:
         raise FileNotFoundError(f"no results table {out}: run the study first (without --plot)")
     figs = plot_study(summarize(table, study.params, study.bounds), study,
                       args.figures or out.with_suffix(""))  # fmt: skip
+    if study.point == "mujoco_work_precision":
+        from validation.figures.studies import work_precision_figure
+        from validation.figures.style import save
+        from validation.studies.work_precision import fast_path_curve
+
+        bound = study.bounds.get("endpoint_err_mm", (None, None))[1]
+        d = Path(args.figures or out.with_suffix(""))
+        path = save(work_precision_figure(table, fast_path_curve(), bound=bound),
+                    d / f"{study.label}_work_precision.png")  # fmt: skip
+        figs.insert(0, ("work-precision diagram, MuJoCo and the fast path", path))
     for caption, path in figs:
         print(f"{path}  {caption}")
     return 0
+
+
+def _section5_robustness(args) -> int:
+    """Study (d) at ``--size`` (``full`` by default, or ``report``): two parquet tables and the
+    figures, next to ``--out`` (default ``results/section5_robustness[-SIZE].parquet``)."""
+    from validation.figures.studies import reproduction_figure, robustness_figure
+    from validation.figures.style import save
+    from validation.studies.section5_robustness import SIZES, run_sizes
+
+    size = args.size or "full"
+    if size not in SIZES:
+        raise ValueError(f"section5_robustness has sizes {', '.join(SIZES)}; got {size!r}")
+    label = "section5_robustness" + ("" if size == "full" else f"-{size}")
+    out = Path(args.out) if args.out else Path("results") / f"{label}.parquet"
+    if out.exists() and not args.overwrite:
+        raise FileExistsError(f"{out} exists: give --overwrite to run the study again")
+    rob, fam = run_sizes(size)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fam_path = out.with_name(out.stem + "_reproduction.parquet")
+    rob.to_parquet(out, index=False)
+    fam.to_parquet(fam_path, index=False)
+    d = Path(args.figures or out.with_suffix(""))
+    figs = [save(robustness_figure(rob), d / "section5_robustness.png"),
+            save(reproduction_figure(fam), d / "section5_reproduction_family.png")]  # fmt: skip
+    conv = fam[fam["status"] == "converged"]
+    print(f"{out}: {len(rob)} optima ({int((rob['status'] != 'ok').sum())} without one)")
+    print(f"{fam_path}: {len(conv)} of {len(fam)} pitches converged"
+          + (f" ({conv['pitch_deg'].min():g} to {conv['pitch_deg'].max():g} deg)" if len(conv)
+             else "") + f", {int((fam['status'] == 'solver_failed').sum())} solver failures")  # fmt: skip
+    for p in figs:
+        print(p)
+    if args.json:
+        print(json.dumps({"robustness": rob.to_dict("records"),
+                          "family": fam.to_dict("records")}, default=str))  # fmt: skip
+    return 0
+
+
+#: studies that are a module, not a study file: name -> runner(args)
+MODULE_STUDIES = {"section5_robustness": _section5_robustness}

@@ -17,7 +17,13 @@ import pandas as pd
 
 from .style import new_figure, save
 
-__all__ = ["plot_study", "metric_figure"]
+__all__ = [
+    "plot_study",
+    "metric_figure",
+    "work_precision_figure",
+    "reproduction_figure",
+    "robustness_figure",
+]
 
 BREAK = "tab:red"
 
@@ -157,3 +163,99 @@ def plot_study(summary: pd.DataFrame, study, out_dir: str | Path, metrics=None) 
         figs.append((f"{study.name}: {m} over {', '.join(study.params)} "
                      f"({n_br} combination(s) break the bound or fail, marked in red)", path))  # fmt: skip
     return figs
+
+
+# ----------------------------------------------------------------------------------------------
+# study (b): work-precision; study (d): the Section V robustness and reproduction family
+# ----------------------------------------------------------------------------------------------
+
+_MARKERS = {"Euler": "s", "RK4": "o", "implicit": "^", "implicitfast": "D"}
+
+
+def work_precision_figure(table: pd.DataFrame, fast: pd.DataFrame, *, bound: float | None = None):
+    """Wall time against end-point error from exact rolling, log-log: a MuJoCo curve per
+    (integrator, time constant) over the timestep (``table``: the work_precision study's results,
+    failed points as ``x`` at the top edge), and the fast path's curve over its step count
+    (``fast``: :func:`validation.studies.work_precision.fast_path_curve`)."""
+    fig, ax = new_figure(figsize=(7.2, 4.8))
+    ok = table[table["status"] == "ok"]
+    cmap = {tc: c for tc, c in zip(sorted(table["mujoco.time_constant"].unique()),
+                                   ["tab:blue", "tab:orange", "tab:green", "tab:purple"] * 3,
+                                   strict=False)}  # fmt: skip
+    for (integ, tc), g in ok.groupby(["mujoco.integrator", "mujoco.time_constant"]):
+        g = g.groupby("mujoco.timestep", as_index=False)[
+            ["endpoint_err_mm", "mujoco_wall_s"]
+        ].mean()
+        ax.plot(g["endpoint_err_mm"], g["mujoco_wall_s"], marker=_MARKERS.get(integ, "o"),
+                color=cmap[tc], ms=5, lw=1.1,
+                label=f"MuJoCo {integ}, time constant {1e3 * tc:g} ms")  # fmt: skip
+        for _, r in g.iterrows():
+            ax.annotate(f"{1e3 * r['mujoco.timestep']:.2g}", (r["endpoint_err_mm"], r["mujoco_wall_s"]),
+                        fontsize=6, xytext=(3, 2), textcoords="offset points")  # fmt: skip
+    v = fast[fast["valid"]]
+    ax.plot(v["endpoint_err_mm"], v["wall_s"], "k*-", ms=7, lw=1.2,
+            label=f"fast path ({v['method'].iloc[0] if len(v) else ''}), one rollout")  # fmt: skip
+    for _, r in v.iterrows():
+        ax.annotate(f"{int(r['n_steps'])}", (r["endpoint_err_mm"], r["wall_s"]), fontsize=6,
+                    xytext=(3, -8), textcoords="offset points")  # fmt: skip
+    bad = table[table["status"] != "ok"]
+    if len(bad):
+        ax.plot(np.full(len(bad), ok["endpoint_err_mm"].max() if len(ok) else 1.0),
+                np.full(len(bad), ok["mujoco_wall_s"].max() if len(ok) else 1.0), "x",
+                color=BREAK, label=f"{len(bad)} failed MuJoCo point(s)")  # fmt: skip
+    if bound is not None:
+        ax.axvline(bound, color=BREAK, ls="--", lw=1, label=f"bound {bound:g} mm")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("end-point error |r_0(t_step) - r_0,exact| [mm]")
+    ax.set_ylabel("wall time [s]")
+    ax.set_title("Work-precision, Section V optimum, 1 s of rolling (labels: MuJoCo timestep "
+                 "[ms], fast-path steps)", fontsize=9)  # fmt: skip
+    ax.legend(fontsize=6.5, loc="upper left")
+    return fig
+
+
+def reproduction_figure(family: pd.DataFrame):
+    """The reproduction family: roll and beta [deg] against pitch; converged rows joined, a
+    ``solver_failed`` row drawn as a red ``x`` at Newton's last iterate (residual in the label)."""
+    fig, axs = new_figure(1, 3, figsize=(12.0, 3.8))
+    ok = family[family["status"] == "converged"].sort_values("pitch_deg")
+    bad = family[family["status"] != "converged"]
+    for ax, col in zip(axs[:2], ("roll_deg", "beta_deg"), strict=True):
+        ax.plot(ok["pitch_deg"], ok[col], "o-", ms=4, label="converged (|r| <= 1e-9 m)")
+        if len(bad):
+            ax.plot(bad["pitch_deg"], bad[col], "x", color=BREAK, ms=7,
+                    label="solver failed (last iterate)")  # fmt: skip
+        ax.set_xlabel("pitch [deg]")
+        ax.set_ylabel(col.replace("_deg", " [deg]"))
+        ax.legend(fontsize=7)
+    ax = axs[2]
+    r = family["residual_m"].replace(np.inf, np.nan)
+    ax.semilogy(family["pitch_deg"], np.maximum(r, 1e-16), "o", ms=4, color="tab:gray")
+    ax.semilogy(bad["pitch_deg"], np.maximum(bad["residual_m"].replace(np.inf, np.nan), 1e-16),
+                "x", color=BREAK, ms=7)  # fmt: skip
+    ax.set_xlabel("pitch [deg]")
+    ax.set_ylabel("Newton's residual |r| [m]")
+    fig.suptitle("(roll, beta) that put the optimum at the paper's (0.274 m, 1.22 rad/s), by pitch")
+    return fig
+
+
+def robustness_figure(rob: pd.DataFrame, paper=(0.274, 1.22)):
+    """Where the optimum (2 r_y, |w_init|) goes when one unpublished quantity moves: a panel per
+    quantity, the nominal optimum and the paper's marked."""
+    pars = [p for p in dict.fromkeys(rob["parameter"]) if p != "nominal"]
+    nom = rob[rob["parameter"] == "nominal"].iloc[0]
+    fig, axs = new_figure(1, len(pars), figsize=(3.4 * len(pars), 3.6), squeeze=False)
+    for ax, p in zip(axs.flat, pars, strict=True):
+        g = rob[rob["parameter"] == p].sort_values("value")
+        ok = g[g["status"] == "ok"]
+        sc = ax.scatter(ok["width_2ry_m"], ok["speed_rad_s"], c=ok["value"], cmap="coolwarm", s=30)
+        fig.colorbar(sc, ax=ax, shrink=0.8, label=p)
+        ax.plot([nom["width_2ry_m"]], [nom["speed_rad_s"]], "k+", ms=10, label="documented setup")
+        ax.plot([paper[0]], [paper[1]], "*", color="tab:green", ms=9, label="paper")
+        ax.set_xlabel("2 r_y [m]")
+        ax.set_ylabel("|w_init| [rad/s]")
+        ax.set_title(p, fontsize=9)
+        ax.legend(fontsize=6.5)
+    fig.suptitle("Section V optimum under one unpublished quantity moved at a time")
+    return fig

@@ -248,3 +248,10 @@ def drops_fidelity(case) -> dict:
         "restitution_eff_mean": float(np.mean(rest)),
         "restitution_eff_max": max(rest),
     }
+
+
+# ----------------------------------------------------------------------------------------------
+# the point functions of the other bundled studies, registered when this module is imported
+# ----------------------------------------------------------------------------------------------
+
+from . import work_precision  # noqa: E402, F401 - study (b): registers mujoco_work_precision

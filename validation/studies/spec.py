@@ -338,7 +338,11 @@ class Study:
 
 
 def bundled_studies() -> dict[str, Path]:
-    return {p.stem: p for p in sorted(STUDIES_DIR.glob("*.toml"))}
+    """The study files beside this module (name -> path); the case files kept there for a
+    study (a ``[validation]`` table, e.g. ``walking_case.toml``) are not studies."""
+    return {
+        p.stem: p for p in sorted(STUDIES_DIR.glob("*.toml")) if "validation" not in load_toml(p)
+    }
 
 
 def _resolve(name_or_path: str | Path) -> Path:

@@ -1,0 +1,171 @@
+"""Kind ``walking`` (issue 12 (c)): the planar-controller biped walks in MuJoCo from a seeded
+start, and the walking issue's causal one-step predictor and closed-loop walker predict its steps,
+scored against the naive baselines (:func:`validation.walking.fidelity.run_fidelity_grid` on the
+one point of this case, the walk handed to it as an already walked run).
+
+The parameters a fidelity study sweeps (``validation/studies/walking_fidelity.toml``): the legs'
+share of the total mass, the sole's lateral (roll) radius ``b^2 / c`` (the sole's ``b`` is set from
+it, ``a`` and ``c`` kept), the torso CoM height above the hip axis, and a seed. The seed draws the
+start's world angular velocity ``(lateral_rate, forward_rate)`` (:func:`mujoco_models.walk.walk`)
+as the defaults plus a normal offset of ``start_rate_sd_rad_s`` each (seed 0 with sd 0: the
+default start). A fall is a result (``walked = 0`` with the steps walked), never an error; so is
+a closed loop that fails (``closed_loop_ok = 0``).
+
+Metrics (units in the names; ``_skill`` is ``1 - e_model / e_same_foot``, the previous same-foot
+step's persistence as the baseline, :mod:`validation.walking.skill`): for each predicted quantity
+``m`` of :data:`validation.walking.skill.METRICS`, ``{m}_causal`` / ``{m}_causal_skill`` (the
+causal predictor, push-off none) and ``{m}_closed`` / ``{m}_closed_skill`` (the closed loop from
+strike ``warmup`` for ``steps`` steps), ``{m}_closed_steps_in_band`` (steps before the closed loop
+leaves the metric's band).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from reduced_model.case import CaseError
+
+from ..report.section import Section
+from . import param, register
+from ._common import case_checks
+
+if TYPE_CHECKING:
+    from ..cases import ValidationCase
+
+#: the predicted quantities (validation.walking.skill.METRICS), with units
+_QUANTITIES = {
+    "step_time_ms": "ms",
+    "trail_rms_mm": "mm",
+    "landing_mm": "mm",
+    "vcom_next_mm_s": "mm/s",
+    "vcom_post_mm_s": "mm/s",
+    "w_post_mrad_s": "mrad/s",
+}
+CAUSAL = "causal, push-off none, lag"
+CLOSED = "closed loop"
+
+#: metric -> unit
+METRICS = {
+    "walked": "1",
+    "steps_walked": "count",
+    "start_lateral_rate_rad_s": "rad/s",
+    "start_forward_rate_rad_s": "rad/s",
+    "sole_roll_radius_m": "m",
+    "trail_lateral_mm": "mm",
+    "closed_loop_ok": "1",
+    "closed_loop_steps": "count",
+    **{
+        f"{q}_{who}{k}": (u if k == "" else "1")
+        for q, u in _QUANTITIES.items()
+        for who in ("causal", "closed")
+        for k in ("", "_skill")
+    },
+    **{f"{q}_closed_steps_in_band": "count" for q in _QUANTITIES if q != "vcom_next_mm_s"},
+}
+
+_DEFAULT_RATES = (0.3, 0.44)  # mujoco_models.walk.walk's lateral_rate, forward_rate (rad/s)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WalkingParams:
+    leg_share: float = param(0.3, positive=True, doc="legs' share of the total mass, in (0, 1)")
+    foot_semi_axes: tuple[float, float, float] = param(
+        (0.12, 0.05, 0.03), positive=True, doc="the sole ellipsoid's semi-axes (a, b, c), m"
+    )
+    foot_lateral_radius_m: float | None = param(
+        None, positive=True, doc="roll radius b^2/c, m: sets b = sqrt(r c) (None: as given)"
+    )
+    torso_com_height_m: float = param(0.0, doc="torso CoM above the hip axis, m")
+    v_des: float = param(0.5, positive=True, doc="speed command, m/s")
+    warmup: int = param(8, positive=True, doc="heel strikes walked before the compared steps")
+    steps: int = param(6, positive=True, doc="compared steps (causal and closed loop)")
+    seed: int = param(0, nonnegative=True, doc="seed of the start's angular-velocity offset")
+    start_rate_sd_rad_s: float = param(
+        0.02, nonnegative=True, doc="sd of the normal offset of each start rate, rad/s"
+    )
+
+    def __post_init__(self):
+        if not 0.0 < self.leg_share < 1.0:
+            raise CaseError(
+                f"field 'validation.leg_share' must lie strictly between 0 and 1, got "
+                f"{self.leg_share}"
+            )
+        if self.steps < 2:
+            raise CaseError(
+                f"field 'validation.steps' must be >= 2 (a skill needs the same-foot baseline "
+                f"of two steps), got {self.steps}"
+            )
+
+    def sole(self) -> tuple[float, float, float]:
+        """The sole's semi-axes: ``foot_semi_axes`` with ``b = sqrt(r c)`` if a radius is given."""
+        a, b, c = self.foot_semi_axes
+        if self.foot_lateral_radius_m is not None:
+            b = float(np.sqrt(self.foot_lateral_radius_m * c))
+        return (float(a), float(b), float(c))
+
+    def start_rates(self) -> tuple[float, float]:
+        """``(lateral_rate, forward_rate)`` of the start, rad/s: the defaults plus the seeded
+        normal offsets (none when ``seed = 0`` or the sd is 0)."""
+        if self.seed == 0 or self.start_rate_sd_rad_s == 0.0:
+            return _DEFAULT_RATES
+        d = np.random.default_rng(self.seed).normal(0.0, self.start_rate_sd_rad_s, 2)
+        return (_DEFAULT_RATES[0] + float(d[0]), _DEFAULT_RATES[1] + float(d[1]))
+
+
+@register("walking", params=WalkingParams, metrics=METRICS)
+def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
+    from mujoco_models.gait_controller import GaitParams
+    from mujoco_models.walk import walk
+    from mujoco_models.walker import WalkerDesign
+    from validation.walking.fidelity import run_fidelity_grid
+
+    p = case.params
+    sole, h, f = p.sole(), float(p.torso_com_height_m), float(p.leg_share)
+    lat, fwd = p.start_rates()
+    gait = GaitParams().replace(v_des=p.v_des)
+    design = WalkerDesign(foot_semi_axes=sole, torso_com_height=h).with_leg_mass_fraction(f)
+    run_ = walk(design, gait, steps=p.warmup + p.steps, lateral_rate=lat, forward_rate=fwd)
+    grid = {"leg_share": (f,), "sole": (sole,), "torso_com_height_m": (h,)}
+    fid = run_fidelity_grid(grid, warmup=p.warmup, steps=p.steps, params=gait,
+                            reuse={(f, sole, h): run_})  # fmt: skip
+    pt = fid.points.iloc[0]
+    m = {k: float("nan") for k in METRICS}
+    m.update(
+        walked=float(bool(pt["walked"])),
+        steps_walked=float(len(run_.completed_steps)),
+        start_lateral_rate_rad_s=lat,
+        start_forward_rate_rad_s=fwd,
+        sole_roll_radius_m=float(pt["sole_roll_radius_m"]),
+    )
+    status = str(pt["closed_loop_status"])
+    if "trail_lateral_mm" in pt and pd.notna(pt.get("trail_lateral_mm")):
+        m["trail_lateral_mm"] = float(pt["trail_lateral_mm"])
+        m["closed_loop_ok"] = float(status == "ok")
+        m["closed_loop_steps"] = float(pt["closed_loop_steps"])
+        for q in _QUANTITIES:
+            col = f"{q}_steps_in_band"
+            if f"{q}_closed_steps_in_band" in m and col in pt and pd.notna(pt[col]):
+                m[f"{q}_closed_steps_in_band"] = float(pt[col])
+    sk = fid.skill
+    for who, label in (("causal", CAUSAL), ("closed", CLOSED)):
+        if sk.empty:
+            continue
+        rows = sk[sk["predictor"] == label].set_index("metric")
+        for q in _QUANTITIES:
+            if q in rows.index:
+                m[f"{q}_{who}"] = float(rows.loc[q, "model"])
+                m[f"{q}_{who}_skill"] = float(rows.loc[q, "skill_same_foot"])
+    sec = Section(case.name, case.description or case.name)
+    sec.summary = {"metrics": m, "stop": run_.stop_reason, "closed_loop_status": status}
+    sec.tables += [("grid point", fid.points), ("skill", fid.skill)]
+    sec.text = (
+        f"Legs {100 * f:g} % of the mass, sole {sole} m (roll radius {m['sole_roll_radius_m']:.3f}"
+        f" m), torso CoM +{h:g} m; start rates ({lat:.4f}, {fwd:.4f}) rad/s; walked "
+        f"{len(run_.completed_steps)} steps ({run_.stop_reason}); closed loop: {status}."
+    )
+    sec.checks = case_checks(case, m)
+    return sec
