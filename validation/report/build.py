@@ -43,6 +43,9 @@ EXTRA_SECTIONS: list[tuple[str, str, str]] = [
     ("walking", "validation.walking.section", "walking_section"),
     ("bench", "validation.bench", "bench_section"),
     ("study_impact_fidelity", "validation.studies.section", "impact_fidelity_section"),
+    ("study_work_precision", "validation.studies.section", "work_precision_section"),
+    ("study_walking_fidelity", "validation.studies.section", "walking_fidelity_section"),
+    ("study_section5_robustness", "validation.studies.section", "section5_robustness_section"),
     ("g1_walking", "validation.walking.humanoid_section", "g1_walking_section"),
 ]
 
