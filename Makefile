@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test report bench lint clean browser
+.PHONY: test report bench lint clean browser warm
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,10 +17,14 @@ $(STAMP): pyproject.toml
 browser:
 	@command -v chromium >/dev/null || (apt-get update -qq && apt-get install -y -qq chromium)
 
-test: $(STAMP) browser
+# numba compiles the reduced-model kernels once and caches them on disk (~20 s the first time)
+warm: $(STAMP)
+	$(PY) -m reduced_model.compiled --warm
+
+test: $(STAMP) browser warm
 	MUJOCO_GL=egl $(PY) -m pytest -q
 
-report: $(STAMP)
+report: $(STAMP) warm
 	MUJOCO_GL=egl $(VENV)/bin/testbed report
 
 bench: $(STAMP)

@@ -262,11 +262,21 @@ def set_inertial(body: mujoco.MjsBody, rb: RigidBody) -> None:
 
 def compile_spec(spec: mujoco.MjSpec, what: str, *, gravity: float = GRAVITY) -> mujoco.MjModel:
     """Compile with gravity ``gravity`` (m/s^2, along -z; default the paper's 9.81), turning
-    MuJoCo's compiler error into a ValueError that names the model."""
-    g = float(gravity)
-    if not (np.isfinite(g) and g >= 0):
-        raise ValueError(f"gravity of {what} must be a finite number >= 0 (m/s^2), got {gravity}")
-    spec.option.gravity = [0.0, 0.0, -g]
+    MuJoCo's compiler error into a ValueError that names the model. ``gravity`` may also be a
+    3-vector, the gravity of an inclined floor in the floor frame (:mod:`reduced_model.slope`):
+    the floor stays the plane ``z = 0`` and gravity turns downhill."""
+    if np.ndim(gravity) == 1:
+        gv = np.asarray(gravity, dtype=float)
+        if gv.shape != (3,) or not np.all(np.isfinite(gv)):
+            raise ValueError(f"gravity of {what} must be a finite 3-vector (m/s^2), got {gravity}")
+        spec.option.gravity = gv.tolist()
+    else:
+        g = float(gravity)
+        if not (np.isfinite(g) and g >= 0):
+            raise ValueError(
+                f"gravity of {what} must be a finite number >= 0 (m/s^2), got {gravity}"
+            )
+        spec.option.gravity = [0.0, 0.0, -g]
     try:
         return spec.compile()
     except Exception as exc:  # mujoco raises a plain ValueError/Exception with its own text

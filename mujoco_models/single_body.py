@@ -37,7 +37,7 @@ def build_single_body(
     feet: Sequence[str] | None = None,
     profile: str | ContactProfile = "near_rigid",
     name: str | None = None,
-    gravity: float = GRAVITY,
+    gravity: float | np.ndarray = GRAVITY,
 ) -> SimModel:
     """MuJoCo model of one rigid body with its ellipsoidal feet.
 
@@ -45,7 +45,8 @@ def build_single_body(
     that get geoms and floor contacts (default: all of the body's feet). Foot geoms are named
     ``{foot}_foot``. The body starts at the reference pose of the spec (origin at the world
     origin); set the state with :func:`mujoco_models.state.set_base_state`. ``gravity`` (m/s^2,
-    along -z) is the same ``g`` the reduced model is run with (a rolling case's ``run.gravity``).
+    along -z, or a gravity vector for an inclined floor) is the same ``g`` the reduced model is run
+    with (a rolling case's ``run.gravity``, ``run.slope_deg``, ``run.slope_direction_deg``).
     """
     if not isinstance(body, RigidBody):
         raise ValueError(f"build_single_body needs a RigidBody, got {type(body).__name__}")

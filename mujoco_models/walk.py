@@ -456,6 +456,22 @@ class _Walk:
 
     # --- the run -----------------------------------------------------------------------------
 
+    def snapshot(self, reason: str, message: str, wall_s: float) -> WalkRun:
+        """The run so far, without closing the open step (for progress and incremental writing;
+        the trajectory is left empty)."""
+        return WalkRun(
+            design=self.design,
+            params=self.params,
+            sim=self.sim,
+            acts=self.acts,
+            steps=list(self.recs),
+            stop_reason=reason,
+            message=message,
+            t_end=float(self.data.time),
+            trajectory=pd.DataFrame(columns=_TRAJECTORY_COLUMNS),
+            wall_s=wall_s,
+        )
+
     def result(self, reason: str, message: str, wall_s: float) -> WalkRun:
         """The :class:`WalkRun`: the last step's samples closed, the trajectory as a table."""
         if self.recs[-1].samples is None:
@@ -489,6 +505,7 @@ def walk(
     frame_callback: Callable[[SimModel, mujoco.MjData], None] | None = None,
     frame_every_s: float | None = None,
     push: Push | None = None,
+    on_step: Callable[[WalkRun], None] | None = None,
 ) -> WalkRun:
     """Walk ``steps`` steps (heel strikes after the start) in MuJoCo, or until a fall.
 
@@ -500,6 +517,9 @@ def walk(
     the pelvis about the stance foot frame's origin (world axes) and the push-off torque.
     ``frame_callback(sim, data)`` is called every ``frame_every_s`` of simulated time.
     ``push``: an external force on the pelvis during a time window (:class:`Push`).
+    ``on_step(partial)`` is called at every heel strike with the run so far (a :class:`WalkRun`
+    whose last step is still open; its :meth:`WalkRun.step_table` has the completed steps), for
+    progress and incremental writing.
     """
     design = design or WalkerDesign()
     params = params or GaitParams()
@@ -522,6 +542,10 @@ def walk(
         struck = w.ctl.control(w.data, update=k % control_every == 0)
         if struck is not None:
             w.heel_strike(struck)
+            if on_step is not None:
+                on_step(
+                    w.snapshot("running", f"{len(w.recs) - 1} steps", time.perf_counter() - t_wall)
+                )
             if len(w.recs) > steps:
                 reason, message = WalkStop.STEPS, f"walked {steps} steps"
                 break
@@ -551,6 +575,7 @@ def walk_video(
     fps: int = 30,
     width: int = 480,
     height: int = 360,
+    on_step: Callable[[WalkRun], None] | None = None,
 ) -> tuple[Path, WalkRun]:
     """Walk ``steps`` steps and write the walk as a video (:func:`mujoco_models.render.write_video`:
     MP4, or an animated GIF if ``path`` ends in ``.gif``), the camera following the CoM."""
@@ -559,7 +584,14 @@ def walk_video(
     def grab(sim, data):
         frames.append((data.qpos.copy(), data.subtree_com[1].copy()))
 
-    run = walk(design, params, steps=steps, frame_callback=grab, frame_every_s=1.0 / fps)
+    run = walk(
+        design,
+        params,
+        steps=steps,
+        frame_callback=grab,
+        frame_every_s=1.0 / fps,
+        on_step=on_step,
+    )
     with CameraRenderer(run.sim, width, height, azimuth=120.0, distance=2.6) as cam:
         images = (cam.render_qpos(q, np.array([c[0], c[1], 0.55])) for q, c in frames)
         out = write_video(images, path, fps=fps, width=width, height=height)

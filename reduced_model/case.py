@@ -18,7 +18,7 @@ missing or unknown field, or a non-physical value, is an error naming the field.
     semi_axes = [0.15, 0.137, 0.025] # m
     center = [0.0, 0.0, 0.025]       # m, body frame (default: origin)
     orientation = [1.0, 0.0, 0.0, 0.0]   # quaternion w x y z (default: identity)
-    max_tilt_deg = 75.0              # usable surface (default 75)
+    max_tilt_deg = 75.0              # usable surface (default 75; 180: the whole surface)
 
     [initial]
     stance = "right"
@@ -28,6 +28,8 @@ missing or unknown field, or a non-physical value, is an error naming the field.
 
     [run]
     spin = "free"                    # "free" or "no_spin"
+    slope_deg = 0.0                  # floor inclination (default 0: level), deg
+    slope_direction_deg = 0.0        # downhill direction from the floor's x axis, deg
     duration = 1.0                   # s
     sample_dt = 0.01                 # s
 
@@ -47,8 +49,15 @@ from typing import Any
 import numpy as np
 
 from .body import GRAVITY, RigidBody
-from .foot import EllipsoidFoot
-from .rolling import SPIN_MODES, RollingResult, initial_state, simulate_rolling
+from .foot import WHOLE_SURFACE_DEG, EllipsoidFoot
+from .rolling import (
+    DEFAULT_MAX_LEAN_DEG,
+    SPIN_MODES,
+    RollingResult,
+    initial_state,
+    simulate_rolling,
+)
+from .slope import gravity_vector
 
 __all__ = [
     "CaseError",
@@ -353,7 +362,9 @@ class RollingCase:
     rtol: float = 1e-10
     atol: float = 1e-12
     gravity: float = GRAVITY
-    max_lean_deg: float = 60.0
+    slope_deg: float = 0.0
+    slope_direction_deg: float = 0.0
+    max_lean_deg: float = DEFAULT_MAX_LEAN_DEG
     friction: float | None = None
     stop_on_strike: bool = True
     body_source: str = "explicit"
@@ -370,6 +381,14 @@ class RollingCase:
             position=self.position,
         )
 
+    @property
+    def g(self):
+        """What the rolling model takes as ``g``: the magnitude on a level floor, the gravity
+        vector in the floor frame on an inclined one (:mod:`reduced_model.slope`)."""
+        if self.slope_deg == 0.0:
+            return self.gravity
+        return gravity_vector(self.gravity, self.slope_deg, self.slope_direction_deg)
+
     def run(self, **overrides) -> RollingResult:
         kw = dict(
             spin=self.spin,
@@ -377,7 +396,7 @@ class RollingCase:
             sample_dt=self.sample_dt,
             rtol=self.rtol,
             atol=self.atol,
-            g=self.gravity,
+            g=self.g,
             max_lean_deg=self.max_lean_deg,
             friction=self.friction,
             stop_on_strike=self.stop_on_strike,
@@ -430,7 +449,13 @@ def _parse_foot(r: FieldReader, name: str) -> EllipsoidFoot:
     semi = r.array("semi_axes", (3,))
     center = r.array("center", (3,), np.zeros(3))
     orient = r.quaternion("orientation", np.array([1.0, 0.0, 0.0, 0.0]))
-    tilt = r.bounded("max_tilt_deg", 75.0, 0.0, 90.0, what=" deg (tilt of the usable surface)")
+    tilt = r.bounded(
+        "max_tilt_deg",
+        75.0,
+        0.0,
+        WHOLE_SURFACE_DEG,
+        what=f" deg (tilt of the usable surface; {WHOLE_SURFACE_DEG:g}: the whole surface)",
+    )
     r.finish()
     return r.wrap("semi_axes", lambda: EllipsoidFoot(semi, center, orient, tilt, name))
 
@@ -482,7 +507,22 @@ def parse_rolling_case(
         ),
         atol=run.bounded("atol", 1e-12, 0.0, 1e-3, what=" (absolute tolerance, state units)"),
         gravity=run.bounded("gravity", GRAVITY, 0.0, 100.0, lo_open=False, what=" m/s^2"),
-        max_lean_deg=run.bounded("max_lean_deg", 60.0, 0.0, 90.0, what=" deg from the vertical"),
+        slope_deg=run.bounded(
+            "slope_deg",
+            0.0,
+            0.0,
+            89.0,
+            lo_open=False,
+            what=" deg, inclination of the floor (a level floor with gravity turned downhill)",
+        ),
+        slope_direction_deg=run.number("slope_direction_deg", 0.0),
+        max_lean_deg=run.bounded(
+            "max_lean_deg",
+            DEFAULT_MAX_LEAN_DEG,
+            0.0,
+            90.0,
+            what=" deg, lean limit of the contact-to-CoM line from the vertical",
+        ),
         friction=run.number("friction", None, positive=True),
         stop_on_strike=run.boolean("stop_on_strike", True),
     )
@@ -528,7 +568,7 @@ def parse_rolling_case(
 #: A stop condition the initial state already violates -> the field that sets it.
 _CONDITION_FIELD = {
     "friction_cone_exceeded": "run.friction",
-    "tip_over": "run.max_lean_deg",
+    "lean_limit": "run.max_lean_deg",
     "lift_off": "initial.angular_velocity",
     "left_usable_surface": "initial.orientation",
     "foot_strike": "initial.orientation",

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .body import RigidBody
 from .design_problem import (
@@ -40,6 +40,9 @@ from .design_problem import (
 )
 from .fast import BatchedEllipsoidFoot, batched_initial_states, batched_rollout
 from .rolling import initial_state, simulate_rolling
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "DEFAULT_BETA_DEG",
@@ -104,6 +107,51 @@ class Evaluator:
         self.n_batches += 1
         return res
 
+    def residuals_across(self, x, setups) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`residuals` at one design point ``x = (width, speed)`` for every setup of
+        ``setups`` (which differ in ``gamma`` / ``beta`` only: one body, foot and step count), in
+        one batched call; rows in the order of ``setups``."""
+        s0 = setups[0]
+        same = ("body", "foot_height", "max_tilt_deg", "t_step", "n_steps", "method", "target")
+        for s in setups[1:]:
+            if any(getattr(s, a) is not getattr(s0, a) and getattr(s, a) != getattr(s0, a)
+                   for a in same if a != "body") or s.body is not s0.body:  # fmt: skip
+                raise ValueError("residuals_across needs setups that differ in gamma/beta only")
+        width, speed = map(float, x)
+        lo, hi = s0.search_domain()
+        if not np.all((np.array([width, speed]) >= lo) & (np.array([width, speed]) <= hi)):
+            n = len(setups)
+            return np.full((n, 2), np.nan), np.zeros(n, dtype=bool)
+        t0 = time.perf_counter()
+        foot = BatchedEllipsoidFoot(
+            s0.semi_axes(np.array([width])),
+            [0, 0, s0.foot_height / 2],
+            max_tilt_deg=s0.max_tilt_deg,
+            name="right",
+        )
+        y0 = np.concatenate(
+            [
+                batched_initial_states(
+                    s.body, foot, s.orientation, speed * s.direction[None], spin="no_spin"
+                )
+                for s in setups
+            ]
+        )
+        feet = foot.with_semi_axes(np.repeat(foot.semi_axes, len(setups), axis=0))
+        res = batched_rollout(
+            s0.body,
+            feet,
+            y0,
+            spin="no_spin",
+            duration=s0.t_step,
+            n_steps=s0.n_steps,
+            method=s0.method,
+        )
+        self.wall_s += time.perf_counter() - t0
+        self.n_rollouts += len(setups)
+        self.n_batches += 1
+        return res.final_contact - np.asarray(s0.target), res.valid
+
     def residuals(self, x: np.ndarray, setup=None) -> tuple[np.ndarray, np.ndarray]:
         """``r_0(t_step) - r_0,des`` for rows ``x = (width, speed)``; and the valid flags.
 
@@ -125,16 +173,30 @@ class Evaluator:
 
 @dataclass(kw_only=True)
 class SweepResult:
-    table: pd.DataFrame  # one row per grid point
+    """The sweep's columns (``columns``: name with unit -> (N,) array), its trails
+    ``(n_samples, N, 2)`` on the floor and their times. ``table`` is the same as a DataFrame
+    (pandas is imported there only: the compute path does not need it)."""
+
+    columns: dict  # width_m, speed_rad_s, end_x_m, end_y_m, d_m, valid, ... -> (N,) arrays
     trails: np.ndarray  # (n_samples, N, 2) contact trails on the floor
     t: np.ndarray
     wall_s: float
 
-    def best(self) -> pd.Series:
-        valid = self.table[self.table["valid"]]
-        if valid.empty:
+    @property
+    def table(self) -> pd.DataFrame:
+        """One row per grid point."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
+
+    def best(self) -> dict:
+        """The valid grid point of least ``d_m``: ``{column: value}`` (indexable like a row)."""
+        c = self.columns
+        valid = np.flatnonzero(c["valid"])
+        if len(valid) == 0:
             raise RuntimeError("no grid point stays on the usable foot surface for t_step")
-        return valid.loc[valid["d_m"].idxmin()]
+        i = valid[np.argmin(c["d_m"][valid])]  # the first minimum, as DataFrame.idxmin
+        return {k: v[i].item() for k, v in c.items()}
 
 
 def sweep(
@@ -152,7 +214,7 @@ def sweep(
     wall = time.perf_counter() - t0
     end = res.final_contact
     d = np.linalg.norm(end - np.asarray(setup.target), axis=1)
-    tab = pd.DataFrame(
+    cols = dict(
         {
             "width_m": W,
             "speed_rad_s": S,
@@ -166,7 +228,7 @@ def sweep(
             "max_y_m": res.trail[:, :, 1].max(axis=0),
         }
     )
-    return SweepResult(table=tab, trails=res.trail, t=res.t, wall_s=wall)
+    return SweepResult(columns=cols, trails=res.trail, t=res.t, wall_s=wall)
 
 
 @dataclass(kw_only=True)
@@ -379,21 +441,26 @@ def _solve_roll_beta(
     setup: Section5Setup, ev: Evaluator, xw: np.ndarray, pitch: float, z: np.ndarray, tol: float
 ) -> tuple[np.ndarray, float, bool, str]:
     """Newton's method in ``z = (roll, beta)`` [deg] at fixed ``pitch`` for ``d = 0`` at the design
-    point ``xw``, from ``z``: returns ``(z, d, solved, message)``."""
+    point ``xw``, from ``z``: returns ``(z, d, solved, message)``.
 
-    def resid(Z):
-        out, oks = [], []
-        for zz in Z:
-            s = replace(setup, gamma_deg=(float(zz[0]), float(pitch)), beta_deg=float(zz[1]))
-            r, ok = ev.residuals(xw[None], setup=s)
-            out.append(r[0])
-            oks.append(ok[0])
-        return np.array(out), np.array(oks)
+    One batched rollout call per iteration: every trial point of the step-halving line search is
+    simulated together with its two forward-difference neighbours, so the accepted point already
+    carries the residual and Jacobian of the next iteration (the points and the iterates are the
+    same as with one call per stencil and one per line search)."""
+    h = 1e-6
+    fr = 0.5 ** np.arange(8)
 
+    def stencils(Z):  # (m, 2) centres -> residuals (m, 3, 2) and flags (m, 3) of their stencils
+        pts = np.concatenate([[zz, zz + [h, 0], zz + [0, h]] for zz in Z])
+        setups = [
+            replace(setup, gamma_deg=(float(p[0]), float(pitch)), beta_deg=float(p[1])) for p in pts
+        ]
+        r, ok = ev.residuals_across(xw, setups)
+        return r.reshape(len(Z), 3, 2), ok.reshape(len(Z), 3)
+
+    r, ok = stencils(z[None])
+    r, ok = r[0], ok[0]
     for _ in range(30):
-        h = 1e-6
-        Z = np.array([z, z + [h, 0], z + [0, h]])
-        r, ok = resid(Z)
         d = float(np.linalg.norm(r[0]))
         if d <= tol:
             return z, d, True, "solved"
@@ -403,12 +470,16 @@ def _solve_roll_beta(
         except np.linalg.LinAlgError:
             return z, d, False, "singular Jacobian"
         step *= min(1.0, 10.0 / max(np.abs(step).max(), 1e-300))  # at most 10 degrees a step
-        fr = 0.5 ** np.arange(8)
-        rr, okk = resid(z + fr[:, None] * step)
-        dd = np.where(okk, np.nan_to_num(np.linalg.norm(rr, axis=1), nan=np.inf), np.inf)
+        Z = z + fr[:, None] * step
+        rr, okk = stencils(Z)
+        dd = np.where(
+            okk[:, 0], np.nan_to_num(np.linalg.norm(rr[:, 0], axis=1), nan=np.inf), np.inf
+        )
         if not np.any(dd < d):
             return z, d, False, "no decrease"
-        z = z + fr[int(np.argmax(dd < d))] * step
+        i = int(np.argmax(dd < d))
+        z, r = Z[i], rr[i]
+    d = float(np.linalg.norm(r[0]))
     return z, d, False, "no convergence in 30 iterations"
 
 
@@ -423,7 +494,7 @@ def _optimum_check(setup: Section5Setup, ev: Evaluator, xw: np.ndarray) -> dict:
         "optimum_speed_rad_s": float(nt.x[1]),
         "optimum_d_m": nt.d,
         "lands_on_paper_optimum": bool(np.abs(nt.x - xw).max() < 1e-6),
-        "sweep_valid_fraction": float(sw.table["valid"].mean()),
+        "sweep_valid_fraction": float(np.mean(sw.columns["valid"])),
         "optimal_trail_min_y_m": float(_trail(setup, ev, nt.x)[:, 1].min()),
     }
 
@@ -478,6 +549,8 @@ def reproduce_paper_optimum(
             s = replace(setup, gamma_deg=(float(z[0]), float(pitch)), beta_deg=float(z[1]))
             row.update(_optimum_check(s, ev, xw))
         rows.append(row)
+    import pandas as pd
+
     return pd.DataFrame(rows).sort_values("pitch_deg").reset_index(drop=True)
 
 

@@ -26,7 +26,13 @@ from .body import GRAVITY, RigidBody
 from .foot import EllipsoidFoot
 from .rolling import SpinMode, contact_wrench, n_rolling_dofs, rolling_rhs, rolling_terms
 
-__all__ = ["BatchedEllipsoidFoot", "BatchResult", "batched_rollout", "batched_initial_states"]
+__all__ = [
+    "BatchedEllipsoidFoot",
+    "BatchResult",
+    "batched_rollout",
+    "batched_rollout_reference",
+    "batched_initial_states",
+]
 
 
 class BatchedEllipsoidFoot(EllipsoidFoot):
@@ -169,6 +175,13 @@ def _check_rollout_inputs(y0, k: int, spin: SpinMode, n_steps: int, method: str)
     return y, A, b
 
 
+BACKENDS = ("auto", "compiled", "numpy")
+#: The backend ``batched_rollout`` uses when its ``backend`` argument is ``None``; read at call time.
+#: A test that perturbs the numpy formulation of :mod:`reduced_model.rolling` sets it to
+#: ``"numpy"``, the only backend that runs that formulation.
+DEFAULT_BACKEND = "auto"
+
+
 def batched_rollout(
     body: RigidBody,
     foot: EllipsoidFoot,
@@ -179,10 +192,52 @@ def batched_rollout(
     n_steps: int = 100,
     method: str = "rk8",
     g: float = GRAVITY,
+    backend: str | None = None,
 ) -> BatchResult:
     """Integrate Theorem 1 for every row of ``y0`` with a fixed-step explicit Runge-Kutta method.
 
     ``body`` supplies the (shared) inertia; ``foot`` may be a :class:`BatchedEllipsoidFoot`.
+    ``backend``: ``"compiled"`` runs the numba kernel of :mod:`reduced_model.compiled` over every
+    core, ``"numpy"`` the readable formulation (:func:`batched_rollout_reference`) it is tested
+    against; ``"auto"`` the compiled one for an :class:`EllipsoidFoot` (the only surface it
+    has), else numpy; ``None`` (default) reads :data:`DEFAULT_BACKEND` (``"auto"``) at call time.
+
+    Raises:
+        ValueError: for an unknown ``method`` or ``backend``, a ``y0`` of the wrong shape or
+            ``n_steps < 1``.
+    """
+    if backend is None:
+        backend = DEFAULT_BACKEND
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; expected one of {BACKENDS}")
+    k = n_rolling_dofs(spin)
+    _check_rollout_inputs(y0, k, spin, n_steps, method)
+    use_numpy = backend == "numpy"
+    kw = dict(spin=spin, duration=duration, n_steps=n_steps, method=method, g=g)
+    if use_numpy or not isinstance(foot, EllipsoidFoot):
+        if backend == "compiled":
+            raise ValueError(
+                f"the compiled backend needs an EllipsoidFoot, got {type(foot).__name__}"
+            )
+        return batched_rollout_reference(body, foot, y0, **kw)
+    from . import compiled
+
+    return compiled.batched_rollout(body, foot, y0, **kw)
+
+
+def batched_rollout_reference(
+    body: RigidBody,
+    foot: EllipsoidFoot,
+    y0: np.ndarray,
+    *,
+    spin: SpinMode = "no_spin",
+    duration: float = 1.0,
+    n_steps: int = 100,
+    method: str = "rk8",
+    g: float = GRAVITY,
+) -> BatchResult:
+    """The numpy formulation of :func:`batched_rollout`: every step is a few stacked numpy calls
+    over the active rollouts (Theorem 1 from :func:`reduced_model.rolling.rolling_terms`).
 
     Raises:
         ValueError: for an unknown ``method``, a ``y0`` of the wrong shape or ``n_steps < 1``.

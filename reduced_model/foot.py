@@ -21,7 +21,11 @@ import numpy as np
 from . import _batch as B
 from .spatial import quat_normalize, quat_to_matrix
 
-__all__ = ["FootSurface", "EllipsoidFoot"]
+__all__ = ["FootSurface", "EllipsoidFoot", "WHOLE_SURFACE_DEG"]
+
+#: ``max_tilt_deg`` of a foot usable over its whole surface (a ball, a whole ellipsoid): it rolls
+#: through any orientation and never stops with ``left_usable_surface``.
+WHOLE_SURFACE_DEG = 180.0
 
 
 class FootSurface(abc.ABC):
@@ -88,7 +92,10 @@ class EllipsoidFoot(FootSurface):
 
     ``max_tilt_deg`` bounds the usable surface: the part whose outward normal, in the foot frame,
     is within that angle of the foot's ``-z`` axis (the sole). Rolling further means the body would
-    be standing on the side of its foot, outside the model's assumptions.
+    be standing on the side of its foot, outside the model's assumptions. It lies in ``(0, 180]``:
+    above 90 deg the usable part reaches over the foot's equator, and :data:`WHOLE_SURFACE_DEG`
+    (180) makes the whole ellipsoid usable (:attr:`whole_surface`: the margin is then 1 everywhere,
+    no border).
     """
 
     semi_axes: np.ndarray
@@ -110,8 +117,12 @@ class EllipsoidFoot(FootSurface):
             raise ValueError(
                 f"foot center must be a finite 3-vector, got {np.asarray(self.center).tolist()}"
             )
-        if not 0.0 < self.max_tilt_deg < 90.0:
-            raise ValueError(f"max_tilt_deg must lie in (0, 90) degrees, got {self.max_tilt_deg}")
+        tilt = self.max_tilt_deg
+        if isinstance(tilt, bool) or not isinstance(tilt, (int, float)) or not 0.0 < tilt <= 180.0:
+            raise ValueError(
+                f"max_tilt_deg must lie in (0, {WHOLE_SURFACE_DEG:g}] degrees "
+                f"({WHOLE_SURFACE_DEG:g}: the whole surface), got {tilt}"
+            )
         object.__setattr__(self, "semi_axes", a)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "orientation", np.asarray(self.orientation, dtype=float))
@@ -149,7 +160,14 @@ class EllipsoidFoot(FootSurface):
         S_f = B.matmul(P * (1.0 / self.semi_axes**2)[..., None, :], P) / gn[..., None, None]
         return self._R @ S_f @ self._R.T
 
+    @property
+    def whole_surface(self) -> bool:
+        """The whole ellipsoid is usable (``max_tilt_deg == 180``)."""
+        return self.max_tilt_deg >= WHOLE_SURFACE_DEG
+
     def usable_margin(self, r_b):
+        if self.whole_surface:
+            return np.ones(np.shape(r_b)[:-1])
         u = self._to_foot(r_b)
         g = self._gradient(u)
         n_f = g / np.linalg.norm(g, axis=-1, keepdims=True)

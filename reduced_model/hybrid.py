@@ -21,6 +21,7 @@ import pandas as pd
 from .body import GRAVITY, RigidBody
 from .impact import ContactRows, locked_impact
 from .rolling import (
+    DEFAULT_MAX_LEAN_DEG,
     RollingResult,
     SpinMode,
     StopReason,
@@ -28,6 +29,7 @@ from .rolling import (
     rolling_terms,
     simulate_rolling,
 )
+from .slope import as_gravity_vector
 from .spatial import hat
 
 __all__ = [
@@ -153,7 +155,7 @@ def foot_switch_impact(
         T_plus=T_plus,
         kinetic_before_J=res.energy_before,
         kinetic_after_J=res.energy_after,
-        potential_J=body.mass * g * float((p + R @ body.com)[2]),
+        potential_J=_potential(body, p + R @ body.com, g),
         impulse_world_Ns=res.impulse[:3],
         friction_ratio=float(res.friction_ratio[0]),
         admissible=res.admissible,
@@ -164,6 +166,14 @@ def foot_switch_impact(
     )
     y_plus = np.concatenate([y_minus[:7], contact, w_plus[:k]])
     return rec, y_plus
+
+
+def _potential(body: RigidBody, com_0: np.ndarray, g) -> float:
+    """Potential energy ``m g z`` of the CoM at ``com_0`` (floor frame); ``-m g_0 . c_0`` for a
+    gravity vector (an inclined floor, :mod:`reduced_model.slope`)."""
+    if np.ndim(g) == 0:
+        return body.mass * g * float(com_0[2])
+    return -body.mass * float(com_0 @ as_gravity_vector(g))
 
 
 @dataclass(kw_only=True)
@@ -192,14 +202,19 @@ def simulate_hybrid(
     atol: float = 1e-12,
     g: float = GRAVITY,
     applied_wrench: Callable[[float, np.ndarray, str], np.ndarray] | None = None,
-    max_lean_deg: float = 60.0,
+    max_lean_deg: float = DEFAULT_MAX_LEAN_DEG,
     on_impact: Callable[[ImpactRecord, np.ndarray], np.ndarray] | None = None,
+    separation_tol: float = 1e-12,
 ) -> HybridResult:
     """Roll, strike, switch feet and roll on, until ``duration``, ``max_impacts`` or a stop.
 
     ``applied_wrench(t, y, stance)`` (body frame, about the body origin) may model ankle push-off.
     ``on_impact(record, y_plus)`` may return a modified post-impact state (e.g. a one-step-ahead
     predictor that resets to measured data); by default the predicted state is used.
+    ``separation_tol`` [m/s]: the old foot must leave the floor faster than this after an impact,
+    else the run stops in double support. Round-off of the impact's projection leaves ~1e-17 m/s
+    of either sign where the true separating speed is zero (a body that sits down on both feet);
+    deciding on that sign would make the outcome depend on the integrator's last bits.
     """
     if len(body.feet) < 2:
         raise ValueError(
@@ -250,12 +265,12 @@ def simulate_hybrid(
                 f"impact {rec.index} at t = {rec.t:.4f} s needs the floor to pull (lambda_n < 0)"
             )
             break
-        if rec.old_foot_separating_m_s <= 0.0:
+        if rec.old_foot_separating_m_s <= separation_tol:
             reason = HybridStopReason.DOUBLE_SUPPORT
             message = (
-                f"after impact {rec.index} at t = {rec.t:.4f} s the old foot {foot!r} would "
-                f"be pushed into the floor ({rec.old_foot_separating_m_s:.3g} m/s): the double "
-                "stance is not instantaneous (hypothesis 1)"
+                f"after impact {rec.index} at t = {rec.t:.4f} s the old foot {foot!r} does not "
+                f"leave the floor ({rec.old_foot_separating_m_s:.3g} m/s <= {separation_tol:g} "
+                "m/s): the double stance is not instantaneous (hypothesis 1)"
             )
             break
         if on_impact is not None:

@@ -26,6 +26,13 @@ integration with events (:func:`simulate_rolling`, in named pieces: the right-ha
 non-finite guard, the stop events, the integration with non-finite recovery, the sampling).
 The terms and the integrator share this module on purpose: the perturbation tests replace
 ``reduced_model.rolling._ad_matrix`` and must reach both the reference and the fast path.
+
+Integrators: by default (``integrator=None`` -> :data:`DEFAULT_INTEGRATOR`, ``"auto"``) a run on
+an ellipsoid foot without an applied wrench uses the compiled DOP853 of
+:mod:`reduced_model.compiled` (a transcription of this module, tested against it); every other run
+uses SciPy's ``solve_ivp(method="DOP853")`` on the numpy formulation here. A perturbation test of
+this numpy formulation selects it explicitly (``DEFAULT_INTEGRATOR = "scipy"``, and
+``reduced_model.fast.DEFAULT_BACKEND = "numpy"`` for the fast path).
 """
 
 from __future__ import annotations
@@ -34,7 +41,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import _batch as B
 from .body import GRAVITY, RigidBody
@@ -49,6 +55,7 @@ from .rolling_state import (
     n_rolling_dofs,
     state_table,
 )
+from .slope import as_gravity_vector, is_level
 from .spatial import quat_normalize, quat_to_matrix
 
 __all__ = [
@@ -117,8 +124,14 @@ def _ad_matrix(T: np.ndarray) -> np.ndarray:
 
 
 def gravity_wrench(R: np.ndarray, mass, com, g: float = GRAVITY) -> np.ndarray:
-    """Gravity as a body-frame wrench about the body origin: ``(c x f_b, f_b)``, ``f_b = -m g R^T e_z``."""
-    f_b = -np.asarray(mass)[..., None] * g * R[..., 2, :]
+    """Gravity as a body-frame wrench about the body origin: ``(c x f_b, f_b)``, ``f_b = -m g R^T e_z``.
+
+    ``g`` may also be a gravity vector ``g_0`` in the floor frame (an inclined floor,
+    :mod:`reduced_model.slope`): then ``f_b = m R^T g_0``."""
+    if np.ndim(g) == 0:
+        f_b = -np.asarray(mass)[..., None] * g * R[..., 2, :]
+    else:
+        f_b = np.asarray(mass)[..., None] * B.matvec(B.transpose(R), as_gravity_vector(g))
     return np.concatenate([B.cross(com, f_b), f_b], axis=-1)
 
 
@@ -297,7 +310,7 @@ def _stop_events(
     events, names = [], []
     for fn, name in (
         (ev_surface, StopReason.LEFT_SURFACE),
-        (ev_lean, StopReason.TIP_OVER),
+        (ev_lean, StopReason.LEAN_LIMIT),
         (ev_lift, StopReason.LIFT_OFF),
     ):
         fn.terminal, fn.direction = True, -1
@@ -346,6 +359,8 @@ def _integrate(rhs, events, t0: float, t_end: float, y0: np.ndarray, **solver):
         if np.all(np.isfinite(y)):
             accepted["t"] = max(accepted["t"], t)
         return 1.0
+
+    from scipy.integrate import solve_ivp  # here: importing scipy.integrate costs ~0.3 s
 
     def integrate(t_stop_at):
         return solve_ivp(
@@ -408,14 +423,93 @@ def _sample(body, stance, k, sol, idx, ts, y0, g, applied_wrench):
     Y = sol.sol(ts).T if len(ts) > 1 else y0[None, :]
     if idx is not None:
         Y[-1] = sol.y_events[idx][0]
+    return Y, _tabulate(body, stance, k, ts, Y, g, applied_wrench)
+
+
+def _tabulate(body, stance, k, ts, Y, g, applied_wrench):
     Wa = None
     if applied_wrench is not None:
         Wa = np.stack([applied_wrench(ti, yi) for ti, yi in zip(ts, Y, strict=True)])
     I = body.inertia
     terms = rolling_terms(Y, I, body.mass, body.com, body.foot(stance), k, g=g, W_applied=Wa)
     W_c = contact_wrench(terms, I)
-    table = state_table(body, ts, Y, R=terms.R, r_1=terms.r_1, T=terms.T, W_c=W_c, g=g)
-    return Y, table
+    return state_table(body, ts, Y, R=terms.R, r_1=terms.r_1, T=terms.T, W_c=W_c, g=g)
+
+
+#: What ``simulate_rolling(integrator=...)`` accepts.
+INTEGRATORS = ("auto", "compiled", "scipy")
+#: The integrator ``simulate_rolling`` uses when its ``integrator`` argument is ``None``; read at
+#: call time. A test that perturbs this module's numpy formulation (e.g. replaces
+#: :func:`_ad_matrix`) sets it to ``"scipy"``, the only path that runs that formulation; the
+#: compiled kernels have their own perturbation evidence (``tests/test_compiled.py``).
+DEFAULT_INTEGRATOR = "auto"
+
+
+#: Default lean limit (deg) of the contact-to-CoM line: at 90 deg the CoM is at the floor's height.
+#: A statically stable body with a low CoM on a flat foot leans that line far (CoM 1 cm above the
+#: contact, curvature radius 2 m, a 0.5 deg tilt: 59.8 deg) without tipping, so no lower default.
+DEFAULT_MAX_LEAN_DEG = 90.0
+
+
+def _reference_only(body, stance, strike_feet, g) -> str | None:
+    """Why only SciPy's path can run this case (the compiled kernel assumes a level floor and a
+    bounded usable surface), or ``None``."""
+    if not is_level(g):
+        return "an inclined floor (gravity vector) is not in the compiled kernel"
+    for name in (stance, *strike_feet):
+        if getattr(body.foot(name), "whole_surface", False):
+            return f"foot {name!r} is usable over its whole surface"
+    return None
+
+
+def _choose_integrator(
+    integrator, body, stance, strike_feet, applied_wrench, stop_on_strike, g=GRAVITY
+):
+    """``"compiled"`` or ``"scipy"`` for this case: ``"auto"`` is the compiled DOP853 where it
+    supports the case (:func:`reduced_model.compiled.supports_adaptive`, a level floor and feet
+    with a bounded usable surface), else SciPy's."""
+    if integrator is None:
+        integrator = DEFAULT_INTEGRATOR
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
+    if integrator == "scipy":
+        return "scipy"
+    from . import compiled
+
+    why = _reference_only(body, stance, strike_feet, g) or compiled.supports_adaptive(
+        body, stance, strike_feet, applied_wrench, stop_on_strike
+    )
+    if integrator == "compiled":
+        if why is not None:
+            raise ValueError(f"integrator 'compiled' cannot run this case: {why}")
+        return "compiled"
+    return "compiled" if why is None else "scipy"
+
+
+def _simulate_compiled(body, stance, y0, k, spin, sample_dt, g, run: dict) -> RollingResult:
+    """:func:`simulate_rolling` on :func:`reduced_model.compiled.adaptive_rolling`."""
+    from . import compiled
+
+    sol = compiled.adaptive_rolling(body, stance, y0, spin=spin, g=g, **run)
+    ts = _sample_times(run["t0"], sol.stop_time, sample_dt, sol.t)
+    Y = sol(ts) if len(ts) > 1 else y0[None, :]
+    if sol.event_index is not None:
+        Y[-1] = sol.y_stop
+    reason = sol.stop_reason
+    reason = StopReason(reason) if reason in StopReason._value2member_map_ else reason
+    return RollingResult(
+        t=ts,
+        y=Y,
+        spin=spin,
+        stance=stance,
+        stop_reason=reason,
+        stop_time=sol.stop_time,
+        message=sol.message,
+        body=body,
+        g=g,
+        table=_tabulate(body, stance, k, ts, Y, g, None),
+        n_rhs=sol.n_rhs,
+    )
 
 
 def simulate_rolling(
@@ -428,27 +522,38 @@ def simulate_rolling(
     sample_dt: float | None = 0.01,
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    g: float = GRAVITY,
+    g: float | np.ndarray = GRAVITY,
     applied_wrench: Callable[[float, np.ndarray], np.ndarray] | None = None,
     strike_feet: tuple[str, ...] | None = None,
     stop_on_strike: bool = True,
-    max_lean_deg: float = 60.0,
+    max_lean_deg: float = DEFAULT_MAX_LEAN_DEG,
     friction: float | None = None,
     t0: float = 0.0,
     max_step: float = np.inf,
     strike_tol: float = 1e-9,
+    integrator: str | None = None,
 ) -> RollingResult:
     """Integrate Theorem 1 (Eq. 36) from state ``y0`` (see :func:`initial_state`) with DOP853.
 
     The run stops with a stated reason when the model's assumptions end: the contact leaves the
-    foot's usable surface, the body leans more than ``max_lean_deg`` from the vertical through the
-    contact (tip-over), the normal contact force would become negative (lift-off), the tangential
-    force would leave the friction cone of coefficient ``friction`` (if given), another foot in
-    ``strike_feet`` (default: every other foot of the body) reaches the floor, the state turns
-    non-finite, or ``duration`` is reached.
+    foot's usable surface, the line from the contact to the CoM leans more than ``max_lean_deg``
+    from the vertical (``lean_limit``: a geometric limit, not a stability test; the default, 90
+    deg, is reached only when the CoM comes down to the floor's height), the normal contact force
+    would become negative (lift-off), the tangential force would leave the friction cone of
+    coefficient ``friction`` (if given), another foot in ``strike_feet`` (default: every other
+    foot of the body) reaches the floor, the state turns non-finite, or ``duration`` is reached.
 
     ``applied_wrench(t, y)``: optional extra wrench on the body, body frame, about the body origin,
     (torque, force), e.g. ankle actuation (Section IV-C).
+
+    ``g``: gravity's magnitude (m/s^2, along the floor's ``-z``), or a gravity vector in the floor
+    frame for an inclined floor (:func:`reduced_model.slope.gravity_vector`; SciPy's path only).
+
+    ``integrator``: ``"compiled"`` runs the numba DOP853 of :mod:`reduced_model.compiled` (the same
+    steps, events and stop reasons as SciPy's, ~100x faster; ellipsoid feet, no applied wrench,
+    terminal strikes), ``"scipy"`` the reference ``solve_ivp(method="DOP853")``; ``"auto"`` the
+    compiled one where it supports the case, else SciPy's; ``None`` (default) reads
+    :data:`DEFAULT_INTEGRATOR` (``"auto"``) at call time.
 
     Raises:
         ValueError: for an invalid input or an initial state that already violates a stop condition.
@@ -459,6 +564,14 @@ def simulate_rolling(
     y0 = _check_run_inputs(y0, k, spin, duration, sample_dt, friction)
     if strike_feet is None:
         strike_feet = tuple(n for n in body.feet if n != stance)
+    use = _choose_integrator(
+        integrator, body, stance, strike_feet, applied_wrench, stop_on_strike, g
+    )
+    if use == "compiled":
+        run = dict(duration=duration, rtol=rtol, atol=atol, strike_feet=strike_feet, t0=t0)
+        run.update(max_lean_deg=max_lean_deg, friction=friction, max_step=max_step)
+        run.update(strike_tol=strike_tol)
+        return _simulate_compiled(body, stance, y0, k, spin, sample_dt, g, run)
     counter = {"n": 0}
     terms_at = _terms_function(body, foot, k, g, applied_wrench)
     events, names = _stop_events(

@@ -15,14 +15,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
-import pandas as pd
 
 from . import _batch as B
 from .body import RigidBody
 from .spatial import matrix_to_quat, quat_normalize, quat_to_matrix
+
+if TYPE_CHECKING:  # pandas is imported where a table is built: the compute path needs none
+    import pandas as pd
 
 __all__ = [
     "SpinMode",
@@ -58,7 +60,11 @@ class StopReason(StrEnum):
 
     DURATION = "duration"
     LEFT_SURFACE = "left_usable_surface"
-    TIP_OVER = "tip_over"
+    #: the contact-to-CoM line leaned past ``max_lean_deg`` from the vertical: a geometric limit
+    #: the user sets, not a stability test (a low-CoM body on a flat foot is stable at any lean
+    #: of that line); ``TIP_OVER`` is its former name, kept as an alias
+    LEAN_LIMIT = "lean_limit"
+    TIP_OVER = "lean_limit"
     LIFT_OFF = "lift_off"
     FRICTION = "friction_cone_exceeded"
     STRIKE = "foot_strike"
@@ -230,7 +236,10 @@ def state_table(
     com_w = p + B.matvec(R, np.broadcast_to(body.com, p.shape))
     w_world = B.matvec(R, T[:, :3])
     KE = 0.5 * B.dot(T, B.matvec(I, T))
-    PE = body.mass * g * com_w[:, 2]
+    if np.ndim(g) == 0:
+        PE = body.mass * g * com_w[:, 2]
+    else:  # an inclined floor: gravity vector g_0 in the floor frame (reduced_model.slope)
+        PE = -body.mass * (com_w @ np.asarray(g, dtype=float))
     f_world = B.matvec(R, W_c[:, 3:])
     fn = f_world[:, 2]
     ft = np.linalg.norm(f_world[:, :2], axis=1)
@@ -270,4 +279,6 @@ def state_table(
         "slip_speed_m_s": slip,
         "trail_residual_m": np.linalg.norm(Y[:, 7:9] - r0_geo[:, :2], axis=1),
     }
+    import pandas as pd
+
     return pd.DataFrame(cols)

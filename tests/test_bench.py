@@ -14,6 +14,7 @@ from mujoco_models.single_body import build_single_body
 from reduced_model import design
 from reduced_model.rolling import initial_state
 from validation import bench
+from validation.bench import work_precision as wp
 from validation.cli import build_parser, main
 
 TINY = (10, 13)  # 3 widths x 2 speeds of the 21 x 26 grid
@@ -27,7 +28,11 @@ def setup():
 
 @pytest.fixture(scope="module")
 def result(setup):
-    return bench.run_bench(setup, stride=TINY, variants=VARIANTS, fast_repeats=2, design_repeats=1)
+    # the work-precision curves on the same tiny grid; the machine measurements (full-grid
+    # timings, scaling, start-up) are timing only and stay out of the tests
+    return bench.run_bench(
+        setup, stride=TINY, variants=VARIANTS, fast_repeats=2, design_repeats=1, measure=False
+    )
 
 
 def test_grid_points_are_the_sweep_grid(setup):
@@ -123,6 +128,7 @@ def test_report_section_and_text(result, tmp_path):
     sec = bench.bench_section(tmp_path, result=result)
     assert sec.key == "bench" and sec.passed, sec.checks_table()
     assert (tmp_path / "bench_time_vs_error.png").stat().st_size > 0
+    assert (tmp_path / "bench_work_precision.png").stat().st_size > 0
     assert len(sec.tables[0][1]) == 4
     assert "points" not in sec.summary
     text = bench.format_bench(result)
@@ -148,3 +154,62 @@ def test_bench_and_report_keep_no_pyplot_state():
         "sys.exit('matplotlib.pyplot' in sys.modules)"
     )
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_equal_accuracy_interpolates_in_log_log():
+    """On a power law t = c e^-p (a straight line in log-log) the interpolation is exact; above
+    the curve's largest error its cheapest point bounds the time, below its smallest there is no
+    equal-accuracy point."""
+    c, p = 1e-3, 0.25
+    curve = [{"err_max_m": e, "wall_s": c * e**-p} for e in (1e-12, 1e-9, 1e-6, 1e-3)]
+    for e in (3e-11, 1e-8, 5e-5):
+        t, how = wp.interpolate_time(curve, e)
+        assert how == "interpolated"
+        assert t == pytest.approx(c * e**-p, rel=1e-12)
+    t, how = wp.interpolate_time(curve, 1e-2)
+    assert how == "bound" and t == pytest.approx(c * 1e-3**-p, rel=1e-12)
+    t, how = wp.interpolate_time(curve, 1e-14)
+    assert how == "not reached" and np.isnan(t)
+    rows = wp.equal_accuracy(curve, [{"family": "MuJoCo RK4", "setting": "dt 1 ms",
+                                      "err_max_m": 1e-8, "wall_s": 2.0}])  # fmt: skip
+    assert rows[0]["speedup_at_equal_accuracy"] == pytest.approx(2.0 / (c * 1e-8**-p), rel=1e-12)
+
+
+def test_max_error_counts_every_rollout():
+    """Every point where exact rolling is valid is counted: a rollout that lost contact keeps its
+    (large) error, a non-finite endpoint is an infinite error; invalid exact points are left out."""
+    exact_end = np.zeros((4, 2))
+    valid = np.array([True, True, True, False])
+    end = np.array([[1e-6, 0.0], [0.0, 3e-3], [np.nan, 0.0], [5.0, 5.0]])
+    e = wp.max_error(end[:2], exact_end[:2], valid[:2])
+    assert e["n"] == 2 and e["max_m"] == pytest.approx(3e-3)
+    e = wp.max_error(end, exact_end, valid)
+    assert e["n"] == 3 and e["max_m"] == np.inf
+
+
+def test_work_precision_curves_are_consistent(result):
+    s = result["work_precision"]
+    ok = np.array(result["points"]["exact_no_spin_valid"])
+    fams = {c["family"] for c in s["curves"]}
+    assert fams == {"fast path", "adaptive", "MuJoCo implicitfast", "MuJoCo RK4"}
+    for c in s["curves"]:
+        assert c["n"] == ok.sum(), c  # every rollout where exact rolling is valid
+    fast = [c for c in s["curves"] if c["family"] == "fast path"]
+    assert [c["n_steps"] for c in fast] == sorted({*wp.FAST_STEPS, 10})
+    errs = [c["err_max_m"] for c in fast]
+    assert errs[0] > 1e3 * errs[-1]  # more steps, smaller error
+    # the fast path at the design study's step count is the methods table's fast path
+    f10 = next(c for c in fast if c["n_steps"] == 10)
+    assert f10["err_max_m"] == pytest.approx(
+        result["methods"]["fast"]["error_vs_exact_no_spin"]["max_m"], rel=1e-12
+    )
+    mj = [c for c in s["curves"] if c["family"].startswith("MuJoCo")]
+    assert len(mj) == len(wp.MUJOCO_TIMESTEPS) * len(wp.MUJOCO_INTEGRATORS)
+    assert all(c["nthread"] == result["machine"]["mujoco_threads"] for c in mj)
+    for r in s["equal_accuracy"]:
+        assert r["speedup_at_equal_accuracy"] == pytest.approx(
+            r["wall_s"] / r["fast_wall_at_equal_error_s"], rel=1e-12, nan_ok=True
+        )
+    rows = {t["target"].split(" (")[0]: t for t in result["targets"]}
+    eq = next(t for k, t in rows.items() if k.startswith("fast path vs MuJoCo rollout"))
+    assert eq["met"] == (eq["value"] >= bench.TARGETS["equal_accuracy_speedup_min"])

@@ -76,7 +76,7 @@ def test_robot_body_case():
     d["run"]["duration"] = 0.05
     case = parse_rolling_case(d, "robot.toml")
     assert case.body.mass == pytest.approx(72.697512, rel=1e-6)
-    assert case.run().stop_reason in ("duration", "left_usable_surface", "tip_over", "lift_off")
+    assert case.run().stop_reason in ("duration", "left_usable_surface", "lean_limit", "lift_off")
 
 
 def test_unknown_case_name_lists_bundled_cases():
@@ -114,6 +114,8 @@ def test_the_rhs_budget_does_not_change_the_run():
         rtol=case.rtol,
         atol=case.atol,
         g=case.gravity,
+        # the budget's counting hook is an applied wrench, which only SciPy's path runs
+        integrator="scipy",
     )
     assert a.table.equals(b.table)
     assert a.n_rhs == b.n_rhs

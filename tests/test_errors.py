@@ -127,7 +127,7 @@ BAD_CASES = [
         "lean_violated_at_start",
         _set("run", max_lean_deg=1.0),
         "roll",
-        ["'run.max_lean_deg'", "tip_over"],
+        ["'run.max_lean_deg'", "lean_limit"],
     ),
     (
         "sample_dt_not_whole_steps",
@@ -222,3 +222,99 @@ def test_sample_budget_message_has_the_numbers():
     with pytest.raises(ValueError, match=r"1e\+09 samples would take ~3.81e\+03 GiB"):
         case_mod.check_sample_budget(1e9, "a run")
     case_mod.check_sample_budget(1000, "a run")  # within budget
+
+
+# ---- issue 14, item 8: design and walk inputs (the rest) ------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("gamma", "expect"),
+    [
+        (("nan", "nan"), "--gamma must be two finite angles"),
+        (("inf", "0"), "--gamma must be two finite angles"),
+        (("80", "0"), "--gamma 80 0 tilts the body 80.0 deg"),
+        (("0", "-85"), "--gamma 0 -85 tilts the body 85.0 deg"),
+    ],
+)
+def test_design_gamma_is_checked_before_computing(tmp_path, capsys, monkeypatch, gamma, expect):
+    import validation.section5 as s5
+
+    monkeypatch.setattr(s5, "run_design_study", _never_run)
+    rc, err = _cli(["design", "--gamma", *gamma, "--out", tmp_path], capsys)
+    assert rc == 2, err
+    assert expect in err, err
+
+
+def test_design_upright_start_is_a_clean_error(tmp_path, capsys):
+    # gamma 0 0: an upright body at Section V's speeds rolls off the foot everywhere in the sweep.
+    rc, err = _cli(
+        ["design", "--gamma", "0", "0", "--grid", "3", "3", "--no-reproduce", "--out", tmp_path],
+        capsys,
+    )
+    assert rc == 2, err
+    assert "no grid point stays on the usable foot surface" in err, err
+
+
+@pytest.mark.parametrize(
+    ("argv", "expect"),
+    [
+        (["--steps", "100000000"], "--warmup + --steps must be <= 2000 steps"),
+        (["--steps", "1", "--warmup", "1"], "--steps must be >= 3"),
+        (["--steps", "5", "--warmup", "0"], "--warmup must be >= 1, got 0"),
+    ],
+)
+def test_walk_steps_are_bounded(tmp_path, capsys, monkeypatch, argv, expect):
+    import mujoco_models.walk as mw
+
+    monkeypatch.setattr(mw, "walk", _never_run)
+    rc, err = _cli(["walk", *argv, "--out", tmp_path], capsys)
+    assert rc == 2, err
+    assert expect in err, err
+
+
+def test_walk_that_falls_early_says_when_and_why_and_writes_what_it_has(tmp_path, capsys):
+    import json
+
+    # A 3 kN shove at 0.3 s topples the walker before its first completed step.
+    rc = main(
+        ["walk", "--steps", "4", "--warmup", "1", "--push", "3000", "0", "0", "--push-at", "0.3"]
+        + ["--out", str(tmp_path), "--json"]
+    )
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    assert rc == 1, out.err
+    summ = json.loads(out.out)
+    assert summ["fell"] is True
+    assert summ["stop_reason"].startswith("fall:")
+    assert 0.3 < summ["t_stop_s"] < 2.0
+    assert "not compared" in summ["reduced_model"]["status"]
+    assert json.loads((tmp_path / "walk_summary.json").read_text()) == summ
+    traj = (tmp_path / "walk_trajectory.csv").read_text().splitlines()
+    assert traj[0].startswith("t_s,") and len(traj) > 100
+    assert (tmp_path / "walk_mujoco_steps.csv").exists()
+
+
+def test_walk_writes_progress_and_the_step_table_as_it_goes(tmp_path, capsys, monkeypatch):
+    import pandas as pd
+
+    import validation.commands.walk as wc
+
+    seen = []
+    monkeypatch.setattr(wc, "PROGRESS_EVERY", 2)
+    real = pd.DataFrame.to_csv
+
+    def spy(self, path, *a, **k):
+        if str(path).endswith("walk_mujoco_steps.csv"):
+            seen.append(len(self))
+        return real(self, path, *a, **k)
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", spy)
+    rc = main(["walk", "--steps", "4", "--warmup", "2", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "Traceback" not in err
+    assert ".. step 2/6" in err and ".. step 4/6" in err and ".. step 6/6" in err, err
+    # written at heel strikes 2, 4, 6 (that many completed steps) and once more at the end
+    assert seen == [2, 4, 6, 6], seen
+    summ = (tmp_path / "walk_summary.json").read_text()
+    assert "NaN" not in summ and "Infinity" not in summ

@@ -108,12 +108,12 @@ def test_testbed_walk_robot_g1_writes_its_step_table(tmp_path, capsys):
     from validation.cli import main
 
     rc = main(
-        ["walk", "--robot", "g1", "--steps", "2", "--warmup", "2", "--out", str(tmp_path), "--json"]
+        ["walk", "--robot", "g1", "--steps", "3", "--warmup", "2", "--out", str(tmp_path), "--json"]
     )
     out = json.loads(capsys.readouterr().out)
-    assert rc == 0 and out["stop"] == "completed" and out["steps"] == 4
+    assert rc == 0 and out["stop"] == "completed" and out["steps"] == 5
     table = pd.read_csv(tmp_path / "walk_g1_steps.csv")
-    assert len(table) == 4 and set(table["stance_foot"]) == {"left", "right"}
+    assert len(table) == 5 and set(table["stance_foot"]) == {"left", "right"}
 
 
 # --- issue 16 items 2-4: G1's reduced model ------------------------------------------------------

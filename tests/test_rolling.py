@@ -183,6 +183,7 @@ def test_checks_detect_a_wrong_term(monkeypatch):
     body, q0, _ = random_general_case(4, "free")
     w0 = np.array([2.0, -1.5, 1.8])
     y = initial_state(body, "f", q0, w0, contact=[0.0, 0.0])
+    monkeypatch.setattr(rolling, "DEFAULT_INTEGRATOR", "scipy")  # the numpy formulation's run
     monkeypatch.setattr(rolling, "_ad_matrix", lambda T: np.zeros(T.shape[:-1] + (6, 6)))
     terms = rolling_terms(y[None], body.inertia, body.mass, body.com, body.feet["f"], 3)
     _, alpha, _, _ = newton_euler_for(body, "free").accelerations(quat_to_matrix(y[:4]), w0)
@@ -402,13 +403,53 @@ def test_stop_reasons_are_the_strings_users_see():
     assert [r.value for r in StopReason] == [
         "duration",
         "left_usable_surface",
-        "tip_over",
+        "lean_limit",
         "lift_off",
         "friction_cone_exceeded",
         "foot_strike",
         "non_finite_state",
         "solver_failure",
     ]
-    assert StopReason.TIP_OVER == "tip_over" and f"{StopReason.STRIKE}:left" == "foot_strike:left"
+    assert (
+        StopReason.TIP_OVER is StopReason.LEAN_LIMIT == "lean_limit"
+        and f"{StopReason.STRIKE}:left" == "foot_strike:left"
+    )
     assert json.dumps({"r": StopReason.DURATION}) == '{"r": "duration"}'
     assert str(StopReason.LIFT_OFF) == "lift_off"
+
+
+# ---- issue 14, item 3: the lean limit is named as one, its default does not stop stable bodies --
+
+
+def _low_com_body():
+    """CoM 1 cm above the contact on a foot of bottom curvature radius a^2/c = 2 m: statically
+    very stable (the CoM is far below the centre of curvature)."""
+    foot = EllipsoidFoot([0.2, 0.2, 0.02], center=[0.0, 0.0, 0.02], name="f")
+    return RigidBody(10.0, np.array([0.0, 0.0, 0.01]), 0.1 * np.eye(3), {"f": foot}, "low")
+
+
+def test_statically_stable_low_com_body_is_not_stopped_by_the_default_lean_limit():
+    from reduced_model.rolling import DEFAULT_MAX_LEAN_DEG, StopReason
+
+    body = _low_com_body()
+    tilt = np.radians(0.5)
+    q = [np.cos(tilt / 2), np.sin(tilt / 2), 0.0, 0.0]
+    y0 = initial_state(body, "f", q, [0.0, 0.0, 0.0], contact=[0.0, 0.0])
+    res = simulate_rolling(body, "f", y0, duration=2.0, sample_dt=0.01)
+    assert DEFAULT_MAX_LEAN_DEG == 90.0
+    assert res.stop_reason == StopReason.DURATION, res.message
+    # it rocks about upright: the tilt never exceeds the initial 0.5 deg (energy is conserved)
+    qw = res.table["q_w"].to_numpy()
+    tilt_deg = np.degrees(2 * np.arccos(np.clip(qw, -1, 1)))
+    assert 0.45 < tilt_deg.max() < 0.5 + 1e-6 and tilt_deg.min() < 0.05
+    # the issue's numbers: the contact-to-CoM line leans 59.8 deg at the start, and a 59 deg
+    # limit (a user's choice) refuses the start with a reason that says what it is
+    tab = res.table
+    d = tab[["com_x_m", "com_y_m", "com_z_m"]].to_numpy()[0] - [
+        tab["contact_floor_x_m"][0],
+        tab["contact_floor_y_m"][0],
+        0.0,
+    ]
+    assert abs(np.degrees(np.arccos(d[2] / np.linalg.norm(d))) - 59.8) < 0.1
+    with pytest.raises(ValueError, match="lean_limit"):
+        simulate_rolling(body, "f", y0, duration=2.0, max_lean_deg=59.0)

@@ -23,7 +23,7 @@ from validation.kinds import run_case
 CASES = sorted(validation_case_paths())
 
 
-def test_the_six_case_kinds_are_bundled():
+def test_the_case_kinds_are_bundled():
     kinds = {load_validation_case(n).kind for n in CASES}
     assert kinds == {
         "roll",
@@ -32,6 +32,7 @@ def test_the_six_case_kinds_are_bundled():
         "locked_biped",
         "rocking",
         "humanoid_drop",
+        "hybrid",
     }
 
 
@@ -55,8 +56,12 @@ def test_harness_is_deterministic():
 def test_harness_catches_a_dropped_term_of_C(monkeypatch):
     """Dropping the gyroscopic term ad_{Xw}^T I X of Eq. 36's C makes the reduced trail leave
     MuJoCo's; the heel-to-toe case fails its bounds."""
+    import reduced_model.fast as fast
     import reduced_model.rolling as rolling
 
+    # the perturbation is of the numpy formulation: run it (the compiled core is tested apart)
+    monkeypatch.setattr(rolling, "DEFAULT_INTEGRATOR", "scipy")
+    monkeypatch.setattr(fast, "DEFAULT_BACKEND", "numpy")
     monkeypatch.setattr(rolling, "_ad_matrix", lambda T: np.zeros(T.shape[:-1] + (6, 6)))
     sec = run_case(load_validation_case("heel_to_toe"))
     failed = {c.name.split(": ")[1] for c in sec.checks if not c.passed}
@@ -326,6 +331,11 @@ RUN_PERTURBATIONS = {
     "rtol": (None, lambda d: d["run"].update(rtol=1e-5)),
     "atol": (None, lambda d: d["run"].update(atol=1e-5)),
     "gravity": (None, lambda d: d["run"].update(gravity=3.0)),
+    "slope_deg": (None, lambda d: d["run"].update(slope_deg=2.0)),
+    "slope_direction_deg": (
+        lambda d: d["run"].update(slope_deg=2.0),
+        lambda d: d["run"].update(slope_deg=2.0, slope_direction_deg=90.0),
+    ),
     "max_lean_deg": (None, lambda d: d["run"].update(max_lean_deg=5.5)),
     "friction": (None, lambda d: d["run"].update(friction=0.07)),
     "stop_on_strike": (
@@ -392,7 +402,7 @@ def test_every_run_field_reaches_both_models(monkeypatch):
             assert b.metrics["trail_end_mm"] < 0.1, b.metrics
             assert b.reduced_run.g == 3.0
         if name == "max_lean_deg":
-            assert b.span.reduced_stop == "tip_over" and b.span.mujoco_stop == "tip_over"
+            assert b.span.reduced_stop == "lean_limit" and b.span.mujoco_stop == "lean_limit"
             assert abs(b.span.reduced_end_s - b.span.mujoco_end_s) < 2e-3, b.span
         if name == "stop_on_strike":
             assert a.span.reduced_stop == "foot_strike:left" == a.span.mujoco_stop, a.span
@@ -488,6 +498,7 @@ def test_comparison_errors_have_two_sided_bounds(name):
         "weld_vs_single_rot_mrad",
         "eq26_vs_eq27_max",
         "measured_between_fraction",
+        "foot_sequence_mismatches",  # a count whose ideal is zero: the same foot strikes
     }
     case = load_validation_case(name)
     kinds = {}

@@ -16,6 +16,8 @@ import pandas as pd
 from mujoco_models import state as mjs
 from mujoco_models.single_body import build_single_body
 from reduced_model.body import GRAVITY, RigidBody
+from reduced_model.rolling import DEFAULT_MAX_LEAN_DEG, StopReason
+from reduced_model.slope import gravity_vector
 from reduced_model.spatial import homogeneous, quat_to_matrix, so3_exp
 
 from . import impacts as imp
@@ -62,16 +64,27 @@ class RollSettings:
     error tolerances; a fixed-step MuJoCo run has none (its step is the profile's ``timestep``).
 
     The defaults are what :func:`compare_roll` always used (samples every 1 ms, DOP853 at rtol
-    1e-11, atol 1e-13, g = 9.81, no friction-cone stop).
+    1e-11, atol 1e-13, g = 9.81, no friction-cone stop), with the lean limit at the reduced
+    model's default, 90 deg (issue 14: 60 deg stopped statically stable low-CoM bodies).
     """
 
     sample_dt: float | None = None
     rtol: float = 1e-11
     atol: float = 1e-13
     gravity: float = GRAVITY
-    max_lean_deg: float = 60.0
+    slope_deg: float = 0.0
+    slope_direction_deg: float = 0.0
+    max_lean_deg: float = DEFAULT_MAX_LEAN_DEG
     friction: float | None = None
     stop_on_strike: bool = True
+
+    @property
+    def g(self):
+        """Gravity as both models take it: the magnitude on a level floor, else the vector in the
+        floor frame (:func:`reduced_model.slope.gravity_vector`)."""
+        if self.slope_deg == 0.0:
+            return self.gravity
+        return gravity_vector(self.gravity, self.slope_deg, self.slope_direction_deg)
 
     @classmethod
     def of_case(cls, rc) -> RollSettings:
@@ -85,6 +98,8 @@ MUJOCO_SIDE: dict[str, str | None] = {
     "duration": "number of MuJoCo steps",
     "sample_dt": "sampling stride, in MuJoCo steps",
     "gravity": "MjModel.opt.gravity",
+    "slope_deg": "MjModel.opt.gravity turned downhill (the floor stays the plane z = 0)",
+    "slope_direction_deg": "MjModel.opt.gravity turned downhill (the floor stays the plane z = 0)",
     "max_lean_deg": "the run ends at the first sample leaning past it",
     "friction": "sliding friction coefficient of the foot-floor contact pair",
     "stop_on_strike": "the run ends at the first sample where another foot touches the floor",
@@ -189,7 +204,9 @@ def _cut_mujoco(mt, sim, stance, settings, reason, message):
     lean = _lean_deg(mt, stance)
     bad = np.flatnonzero(np.nan_to_num(lean, nan=0.0) > settings.max_lean_deg)
     if len(bad):
-        cuts.append((int(bad[0]), "tip_over", f"leaned past {settings.max_lean_deg} deg"))
+        cuts.append(
+            (int(bad[0]), StopReason.LEAN_LIMIT, f"leaned past {settings.max_lean_deg} deg")
+        )
     if settings.stop_on_strike:
         for foot in sim.feet:
             if foot == stance:
@@ -212,7 +229,7 @@ def _mujoco_roll(body, stance, y0, spin, duration, profile, settings: RollSettin
         prof = profile.with_overrides(friction=(settings.friction, *profile.friction[1:]))
     every = _stride(settings, prof.timestep)
     check_roll_budget(duration, prof.timestep, every)
-    sim = build_single_body(body, stance, profile=prof, gravity=settings.gravity)
+    sim = build_single_body(body, stance, profile=prof, gravity=settings.g)
     d = sim.make_data()
     mjs.set_state_from_rolling(sim, d, y0, stance, spin)
     run = mjs.simulate(sim, d, duration, sample_every=every, require_contact=stance)
@@ -233,7 +250,7 @@ def _reduced_roll(body, stance, y0, spin, duration, sample_dt, settings: RollSet
         sample_dt=sample_dt,
         rtol=settings.rtol,
         atol=settings.atol,
-        g=settings.gravity,
+        g=settings.g,
         max_lean_deg=settings.max_lean_deg,
         friction=settings.friction,
         stop_on_strike=settings.stop_on_strike,

@@ -37,13 +37,28 @@ is ``prepare_s``, reported separately), which favours MuJoCo. The design-loop ti
 :func:`reduced_model.design.newton_solve`), median of 3 runs, with the number of rollouts Newton
 needs after the sweep to reach ``d <= 1e-9 m``.
 
+**Work precision** (:mod:`.work_precision`, issue 15): on the same grid and against the same exact
+endpoints, the fast path (compiled, every core) at 2, 3, 4, 6, 10 and 20 steps, the compiled
+adaptive DOP853 at rtol 1e-6 ... 1e-12, and ``mujoco.rollout`` (profile ``no_spin``) at dt 2, 1,
+0.5 and 0.25 ms with ``implicitfast`` and ``RK4`` on a persistent pool of ``os.cpu_count()``
+threads. Every rollout where exact rolling reaches ``t_step`` is counted, with its error, also
+when the method flags it or MuJoCo loses contact (their numbers are shown). The diagram is wall
+time against max endpoint error, log-log; the speedup at equal accuracy interpolates the fast
+path's curve in log-log at each other point's error (a lower bound where that error is above the
+fast path's largest). The full-grid sweep on numpy / one thread / every core, one 1 s rollout,
+the batch-size scaling (1 ... 10^4) and the start-up cost are measured in the same run
+(:mod:`.performance`), and issue 15's targets are computed from them (met / missed).
+
 Quick mode runs the same methods on a stated sub-grid (every 5th width and every 5th speed of the
 21 x 26 grid: 5 x 6 = 30 points), with the exact reference at rtol 1e-12, atol 1e-14; the
-design-loop timing always uses the full grid. On a small
-grid the fast path's time is dominated by per-step numpy overhead, so its ratios to MuJoCo are
-lower than on the full grid: quick-mode ratios are honest for that grid, not for the full one.
+design-loop timing and the issue-15 measurements (full sweep, latency, scaling, start-up) always
+use the full grid. On a small grid the compiled fast path's fixed per-call cost (~0.3 ms) weighs
+more, so its ratios to MuJoCo are lower than on the full grid: quick-mode ratios are honest for
+that grid, not for the full one. The report runs quick mode with fewer repeats (``REPORT_SIZE``
+in :mod:`.section`, ~15 s).
 """
 
+from . import work_precision
 from .mujoco_path import mujoco_sweep
 from .paths import (
     EXACT_TOL,
@@ -58,7 +73,15 @@ from .paths import (
 )
 from .runner import MUJOCO_VARIANTS, run_bench
 from .section import bench_section
-from .tables import TARGETS, format_bench, methods_table, targets_table
+from .tables import (
+    TARGETS,
+    equal_accuracy_table,
+    format_bench,
+    methods_table,
+    scaling_table,
+    targets_table,
+    work_precision_table,
+)
 
 __all__ = [
     "MUJOCO_VARIANTS",
@@ -78,4 +101,8 @@ __all__ = [
     "targets_table",
     "format_bench",
     "bench_section",
+    "work_precision",
+    "work_precision_table",
+    "equal_accuracy_table",
+    "scaling_table",
 ]

@@ -70,13 +70,29 @@ def _contact_endpoints(sims, W, final: np.ndarray) -> np.ndarray:
 
 
 def mujoco_sweep(
-    setup, W, S, *, profile: str, integrator: str, threads: int = 1, check_every: int = 10
+    setup,
+    W,
+    S,
+    *,
+    profile: str,
+    integrator: str,
+    threads: int = 1,
+    check_every: int = 10,
+    timestep: float | None = None,
+    pool=None,
 ) -> dict:
     """The sweep with ``mujoco.rollout``: one model per foot width, each rollout started from the
-    reduced model's initial state (:func:`mujoco_models.state.set_state_from_rolling`)."""
+    reduced model's initial state (:func:`mujoco_models.state.set_state_from_rolling`).
+
+    ``timestep``: overrides the profile's (its solref time constant follows, ``2 dt``, where the
+    profile ties it to the step). ``pool``: a persistent ``mujoco.rollout.Rollout`` to run on
+    (``threads`` MjData, one per thread); without it, ``mujoco.rollout.rollout``."""
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
-    prof = get_profile(profile, integrator=integrator)
+    over = {"integrator": integrator}
+    if timestep is not None:
+        over["timestep"] = float(timestep)
+    prof = get_profile(profile, **over)
     t0 = time.perf_counter()
     sims = _compile(setup, W, prof)
     t_compile = time.perf_counter() - t0
@@ -90,9 +106,15 @@ def mujoco_sweep(
             f"t_step {setup.t_step} s is not a whole number of {prof.timestep} s steps"
         )
     datas = [mujoco.MjData(m0) for _ in range(threads)]
-    mj_rollout.rollout(models[:1], datas[:1], x0[:1], nstep=10)  # warm-up
+    run = pool.rollout if pool is not None else mj_rollout.rollout
+    run(
+        models[:1] * threads,
+        datas if threads > 1 else datas[0],
+        x0[:1].repeat(threads, 0),
+        nstep=10,
+    )
     t0 = time.perf_counter()
-    states, _ = mj_rollout.rollout(models, datas if threads > 1 else datas[0], x0, nstep=nstep)
+    states, _ = run(models, datas if threads > 1 else datas[0], x0, nstep=nstep)
     t_rollout = time.perf_counter() - t0
     # state layout: [time, qpos (7), qvel (6), ...]
     iq = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME)

@@ -30,7 +30,9 @@ from .paths import (
     grid_points,
     reference_path,
 )
+from .performance import performance
 from .tables import targets
+from .work_precision import work_precision
 
 __all__ = ["MUJOCO_VARIANTS", "run_bench"]
 
@@ -206,18 +208,25 @@ def run_bench(
     setup: design.Section5Setup | None = None,
     *,
     quick: bool = False,
-    threads: int = 1,
+    threads: int | None = None,
     fast_repeats: int = 5,
     design_repeats: int = 3,
     free_spin_reference: bool = True,
     stride=None,
     variants=MUJOCO_VARIANTS,
     progress=None,
+    curves: bool = True,
+    measure: bool = True,
+    numpy_max: int = 10_000,
 ) -> dict:
     """Run the benchmark; return a JSON-able summary (arrays of per-point results under
     ``"points"``). ``stride`` overrides the grid subset (default: full grid, or
-    :data:`QUICK_STRIDE` with ``quick``)."""
+    :data:`QUICK_STRIDE` with ``quick``). ``threads``: MuJoCo rollout threads (default
+    ``os.cpu_count()``). ``curves``: the work-precision curves (:mod:`.work_precision`) on the
+    same grid; ``measure``: the full-grid sweep timings, latency, scaling and start-up
+    (:mod:`.performance`; ``numpy_max``: the largest batch timed on the numpy reference)."""
     say = progress or (lambda msg: None)
+    threads = int(threads or os.cpu_count() or 1)
     t_all = time.perf_counter()
     machine = _machine(threads)
     t0 = time.perf_counter()
@@ -255,6 +264,15 @@ def run_bench(
         "repeats"
     )
     loop = design_loop(setup, repeats=design_repeats)
+    wp = None
+    if curves:
+        wp = work_precision(
+            setup, W, S, exact["no_spin"], nthread=threads, repeats=fast_repeats, progress=say
+        )
+    perf = None
+    if measure:
+        say("performance: full sweep numpy / 1 thread / all cores, latency, scaling, start-up")
+        perf = performance(setup, numpy_max=numpy_max)
 
     methods = {
         "fast": _fast_metrics(fast, exact, ok),
@@ -276,6 +294,8 @@ def run_bench(
         "methods": methods,
         "design_loop": loop,
         "like_for_like": [k for k, m in methods.items() if m.get("like_for_like")],
+        "work_precision": wp,
+        "performance": perf,
     }
     summary["targets"] = targets(summary)
     summary["points"] = {

@@ -8,9 +8,22 @@ from pathlib import Path
 
 from ..report.section import Check, Section
 from .runner import run_bench
-from .tables import TARGETS, format_bench, methods_table, targets_table
+from .tables import (
+    TARGETS,
+    equal_accuracy_table,
+    format_bench,
+    methods_table,
+    scaling_table,
+    targets_table,
+    work_precision_table,
+)
 
-__all__ = ["bench_section"]
+__all__ = ["REPORT_SIZE", "bench_section"]
+
+#: What the report runs (with ``quick``: the 5 x 6 sub-grid): fewer repeats, and the numpy
+#: reference timed up to the 546-rollout sweep only, to keep the section near 20 s.
+#: ``testbed bench`` runs the full size.
+REPORT_SIZE = {"fast_repeats": 3, "design_repeats": 1, "numpy_max": 546}
 
 
 def _checks(s: dict) -> list[Check]:
@@ -42,7 +55,7 @@ def bench_section(
     out_dir,
     quick: bool = True,
     *,
-    threads: int = 1,
+    threads: int | None = None,
     progress=None,
     result: dict | None = None,
     **bench_kwargs,
@@ -58,7 +71,9 @@ def bench_section(
     s = (
         result
         if result is not None
-        else run_bench(quick=quick, threads=threads, progress=progress, **bench_kwargs)
+        else run_bench(
+            quick=quick, threads=threads, progress=progress, **{**REPORT_SIZE, **bench_kwargs}
+        )
     )
     # the package docstring after its first paragraph is the section's text
     doc = importlib.import_module(__package__).__doc__.split("\n\n", 1)[1]
@@ -69,7 +84,13 @@ def bench_section(
     )
     methods = methods_table(s)
     sec.tables.append(("methods (wall time, ratio to the fast path, endpoint error)", methods))
-    sec.tables.append(("targets", targets_table(s)))
+    wp = work_precision_table(s)
+    if len(wp):
+        sec.tables.append(("work-precision (wall time vs max endpoint error)", wp))
+        sec.tables.append(("speedup of the fast path at equal accuracy", equal_accuracy_table(s)))
+    if len(scaling_table(s)):
+        sec.tables.append(("time per rollout against batch size", scaling_table(s)))
+    sec.tables.append(("targets (met / missed in this run)", targets_table(s)))
     sec.checks = _checks(s)
     sec.summary = {k: v for k, v in s.items() if k != "points"}
     if out_dir is not None:
@@ -79,5 +100,12 @@ def bench_section(
             target_m=TARGETS["fast_endpoint_error_max_m"],
         )
         sec.figures.append(("Wall time vs endpoint error of each method", path))
+        if len(wp):
+            from ..figures.bench import fig_work_precision
+
+            path = fig_work_precision(
+                wp, Path(out_dir) / "bench_work_precision.png", points=s["grid"]["points"]
+            )
+            sec.figures.append(("Work-precision diagram (log-log)", path))
     sec.wall_s = time.perf_counter() - t0
     return sec

@@ -3,9 +3,19 @@ summary (:func:`validation.bench.run_bench`)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
-__all__ = ["TARGETS", "targets", "methods_table", "targets_table", "format_bench"]
+__all__ = [
+    "TARGETS",
+    "targets",
+    "methods_table",
+    "targets_table",
+    "work_precision_table",
+    "equal_accuracy_table",
+    "scaling_table",
+    "format_bench",
+]
 
 #: The issue's targets (as ratios / values measured in one run).
 TARGETS = {
@@ -14,7 +24,66 @@ TARGETS = {
     "design_loop_wall_max_s": 1.0,
     "newton_rollouts_max": 40,
     "newton_d_max_m": 1e-9,
+    # issue 15 (2-core machine, ratios measured in one run)
+    "sweep_wall_max_s": 0.015,
+    "sweep_error_max_m": 4e-9,
+    "sweep_speedup_vs_numpy_min": 8.0,
+    "threads_speedup_min": 1.7,
+    "equal_accuracy_speedup_min": 100.0,
+    "latency_fast_max_s": 1e-3,
+    "latency_adaptive_max_s": 5e-3,
 }
+
+
+def _row(target: str, value, bound: str, unit: str, met: bool, kind: str) -> dict:
+    return {"target": target, "value": value, "bound": bound, "unit": unit, "met": bool(met),
+            "kind": kind}  # fmt: skip
+
+
+def _issue15_targets(s: dict) -> list[dict]:
+    """Issue 15's targets from the run's performance measurements and work-precision curves."""
+    T, rows = TARGETS, []
+    p, wp = s.get("performance"), s.get("work_precision")
+    fast_err = s["methods"]["fast"]["error_vs_exact_no_spin"]["max_m"]
+    grid = f"{s['grid']['shape'][0]} x {s['grid']['shape'][1]} grid"
+    if p:
+        sw = p["sweep"]
+        rows.append(_row(
+            f"full {sw['rollouts']}-rollout sweep ({sw['n_steps']} steps, {sw['threads']} "
+            f"threads) wall time, at the fast path's max error {fast_err:.2g} m ({grid})",
+            sw["compiled_all_s"], f"<= {T['sweep_wall_max_s']:g}", "s",
+            sw["compiled_all_s"] <= T["sweep_wall_max_s"], "timing"))  # fmt: skip
+        rows.append(_row(
+            "fast path max endpoint error at the sweep's step count", fast_err,
+            f"<= {T['sweep_error_max_m']:g}", "m", fast_err <= T["sweep_error_max_m"],
+            "accuracy"))  # fmt: skip
+        rows.append(_row(
+            "full sweep: compiled (all cores) vs numpy fast path", sw["speedup_vs_numpy"],
+            f">= {T['sweep_speedup_vs_numpy_min']:g}", "x",
+            sw["speedup_vs_numpy"] >= T["sweep_speedup_vs_numpy_min"], "timing"))  # fmt: skip
+        rows.append(_row(
+            f"full sweep: {sw['threads']} threads vs 1", sw["threads_speedup"],
+            f">= {T['threads_speedup_min']:g}", "x",
+            sw["threads_speedup"] >= T["threads_speedup_min"], "timing"))  # fmt: skip
+        lat = {r["call"]: r["wall_ms"] * 1e-3 for r in p["latency"]}
+        for key, bound in (
+            ("compiled fixed step (1 rollout)", T["latency_fast_max_s"]),
+            ("compiled adaptive, rtol 1e-10 (kernel)", T["latency_adaptive_max_s"]),
+            ("simulate_rolling, compiled (default; with table)", T["latency_adaptive_max_s"]),
+        ):
+            if key in lat:
+                rows.append(_row(f"one 1 s rollout: {key}", lat[key], f"<= {bound:g}", "s",
+                                 lat[key] <= bound, "timing"))  # fmt: skip
+    if wp:
+        mj = [r for r in wp["equal_accuracy"] if r["family"].startswith("MuJoCo")]
+        vals = [r["speedup_at_equal_accuracy"] for r in mj]
+        worst = min(vals) if vals and all(np.isfinite(vals)) else float("nan")
+        rows.append(_row(
+            f"fast path vs MuJoCo rollout ({mj[0]['family'] if mj else '-'}..., nthread "
+            f"{s['machine']['mujoco_threads']}) at equal accuracy, every MuJoCo point (min)",
+            worst, f">= {T['equal_accuracy_speedup_min']:g}", "x",
+            np.isfinite(worst) and worst >= T["equal_accuracy_speedup_min"], "timing"))  # fmt: skip
+    return rows
 
 
 def targets(s: dict) -> list[dict]:
@@ -79,7 +148,7 @@ def targets(s: dict) -> list[dict]:
             "kind": "accuracy",
         }
     )
-    return rows
+    return rows + _issue15_targets(s)
 
 
 def methods_table(s: dict) -> pd.DataFrame:
@@ -104,6 +173,30 @@ def methods_table(s: dict) -> pd.DataFrame:
         row["contact_lost"] = m.get("contact_lost", 0)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def work_precision_table(s: dict) -> pd.DataFrame:
+    """One row per (family, setting): wall time for the grid, max / median endpoint error over
+    every point exact rolling carries to t_step, and the rollouts flagged / losing contact."""
+    wp = s.get("work_precision")
+    if not wp:
+        return pd.DataFrame()
+    cols = ["family", "setting", "wall_s", "err_max_m", "err_median_m", "n", "n_flagged",
+            "n_contact_lost"]  # fmt: skip
+    t = pd.DataFrame(wp["curves"])
+    return t[[c for c in cols if c in t]].rename(columns={"n": "points_counted"})
+
+
+def equal_accuracy_table(s: dict) -> pd.DataFrame:
+    """The fast path's speedup at each other method's max error (log-log interpolated)."""
+    wp = s.get("work_precision")
+    return pd.DataFrame(wp["equal_accuracy"]) if wp else pd.DataFrame()
+
+
+def scaling_table(s: dict) -> pd.DataFrame:
+    """Time per rollout against batch size: numpy, compiled on 1 thread and on every core."""
+    p = s.get("performance")
+    return pd.DataFrame(p["scaling"]) if p else pd.DataFrame()
 
 
 def targets_table(s: dict) -> pd.DataFrame:
@@ -204,6 +297,57 @@ def _format_tail(s: dict) -> list[str]:
     return out
 
 
+def _format_issue15(s: dict) -> list[str]:
+    """Work-precision table, equal-accuracy speedups, full-sweep timings, latency, scaling."""
+    out = []
+    fmt = lambda v: f"{v:.3g}" if isinstance(v, float) else str(v)  # noqa: E731
+    if s.get("work_precision"):
+        wp = s["work_precision"]
+        out += [
+            f"work-precision ({wp['points']} points, errors over the {wp['exact_valid']} where "
+            "exact rolling reaches t_step, every rollout counted):",
+            work_precision_table(s).to_string(index=False, float_format=fmt),
+            "",
+            "speedup of the fast path at equal accuracy (its time interpolated in log-log at the "
+            "other method's max error; 'bound': that error is above the fast path's largest) and "
+            "the ratio at fixed settings (to the fast path at the design study's step count):",
+            equal_accuracy_table(s)[
+                [
+                    "method",
+                    "err_max_m",
+                    "wall_s",
+                    "fast_wall_at_equal_error_s",
+                    "speedup_at_equal_accuracy",
+                    "how",
+                    "ratio_at_fixed_settings",
+                ]
+            ].to_string(index=False, float_format=fmt),  # fmt: skip
+            "",
+        ]
+    p = s.get("performance")
+    if p:
+        sw = p["sweep"]
+        out += [
+            f"full sweep ({sw['rollouts']} rollouts, {sw['n_steps']} steps): numpy "
+            f"{1e3 * sw['numpy_s']:.1f} ms, compiled 1 thread {1e3 * sw['compiled_1_thread_s']:.2f}"
+            f" ms, {sw['threads']} threads {1e3 * sw['compiled_all_s']:.2f} ms "
+            f"({sw['speedup_vs_numpy']:.1f}x numpy, {sw['threads_speedup']:.2f}x 1 thread)",
+            "one 1 s rollout:",
+            pd.DataFrame(p["latency"]).to_string(index=False, float_format=fmt),
+            "scaling with batch size:",
+            scaling_table(s).to_string(index=False, float_format=fmt),
+        ]
+        if "startup" in p:
+            out += ["fresh process, warm kernel cache:",
+                    pd.DataFrame(p["startup"]).to_string(index=False, float_format=fmt)]  # fmt: skip
+        out.append(f"load average (1 min) {p['load_average_1min']:.2f} -> "
+                   f"{p['load_average_1min_end']:.2f}")  # fmt: skip
+        out.append("")
+    return out
+
+
 def format_bench(s: dict) -> str:
     """The benchmark's printed report."""
-    return "\n".join([*_format_head(s), "", *_format_methods(s), "", *_format_tail(s)])
+    return "\n".join(
+        [*_format_head(s), "", *_format_methods(s), "", *_format_issue15(s), *_format_tail(s)]
+    )

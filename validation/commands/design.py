@@ -31,7 +31,36 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _check_inputs(args) -> None:
+    """Refuse, before any computing, a start the Section V problem cannot roll from: non-finite
+    angles, or an initial orientation whose contact is already off the foot's usable surface
+    (the foot's normal at the contact, ``-R^T e_z`` with ``R = Rx(roll) Ry(pitch)``, more than
+    ``max_tilt_deg`` from the sole's ``-z``; it does not depend on the foot width)."""
+    import math
+
+    from reduced_model.design_problem import Section5Setup
+
+    if args.gamma is not None:
+        if not all(math.isfinite(g) for g in args.gamma):
+            raise ValueError(f"--gamma must be two finite angles in degrees, got {args.gamma}")
+        max_tilt = Section5Setup.__dataclass_fields__["max_tilt_deg"].default
+        roll, pitch = (math.radians(g) for g in args.gamma)
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(roll) * math.cos(pitch)))))
+        if not tilt < max_tilt:
+            raise ValueError(
+                f"--gamma {args.gamma[0]:g} {args.gamma[1]:g} tilts the body {tilt:.1f} deg from "
+                f"upright: the contact starts off the foot's usable surface (tilt < {max_tilt:g} "
+                "deg); give roll and pitch with cos(roll) cos(pitch) > "
+                f"{math.cos(math.radians(max_tilt)):.3f}"
+            )
+    if args.beta is not None and not math.isfinite(args.beta):
+        raise ValueError(f"--beta must be a finite angle in degrees, got {args.beta}")
+    if args.grid is not None and min(args.grid) < 2:
+        raise ValueError(f"--grid needs at least 2 points per axis, got {args.grid}")
+
+
 def run(args) -> int:
+    _check_inputs(args)
     from reduced_model.design import default_setup
     from validation.figures.section5 import write_figures
     from validation.section5 import run_design_study, write_tables

@@ -7,14 +7,6 @@ import json
 
 import numpy as np
 
-from reduced_model.inertia import decompose_inertia, equivalent_ellipsoid
-from reduced_model.robots import (
-    crosscheck_locked_inertia,
-    frame_pose,
-    load_robot,
-    locked_inertia_eq2,
-)
-
 _FRAME_HELP = {
     "base": "free-flyer base frame (the paper's Psi_1; top-left block of Eq. 6)",
     "com": "centre of mass, world-aligned axes (pinocchio's ccrba convention)",
@@ -24,6 +16,15 @@ _FRAME_HELP = {
 
 def inertia_report(robot_name: str, posture: str = "neutral", frame: str = "base") -> dict:
     """Everything ``testbed inertia`` prints, as plain Python data (units in the key names)."""
+    # imported here: ``testbed --help`` and the other commands do not load pinocchio
+    from reduced_model.inertia import decompose_inertia, equivalent_ellipsoid
+    from reduced_model.robots import (
+        crosscheck_locked_inertia,
+        frame_pose,
+        load_robot,
+        locked_inertia_eq2,
+    )
+
     robot = load_robot(robot_name)
     q = robot.posture(posture)
     I = locked_inertia_eq2(robot, q, frame)

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
-import pandas as pd
-
-from reduced_model.robots import load_robot, robot_names
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def robots_table() -> pd.DataFrame:
     """One row per robot: name, description, nq / nv, mass, foot frames and named postures."""
+    # imported here: ``testbed --help`` and the other commands do not load pinocchio or pandas
+    import pandas as pd
+
+    from reduced_model.robots import load_robot, robot_names
+
     rows = []
     for name in robot_names():
         robot = load_robot(name)

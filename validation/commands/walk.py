@@ -5,6 +5,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+#: Most steps (warm-up + compared) one ``testbed walk`` may run: ~0.5 s simulated each, measured
+#: ~0.7 s of wall time each with the reduced-model predictions (~0.2 s of it MuJoCo), so ~25 min;
+#: the per-step records are kept in memory.
+MAX_WALK_STEPS = 2000
+#: Fewest compared steps: a per-step comparison over fewer says nothing (the heading drift, a fit
+#: over 3 strides, is then null in the JSON).
+MIN_WALK_STEPS = 3
+#: Progress line and rewrite of the step table every this many heel strikes.
+PROGRESS_EVERY = 10
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -151,8 +161,19 @@ def run(args) -> int:
     from validation.walking.section import walking_section
     from validation.walking.study import gait_summary
 
-    if args.steps < 1 or args.warmup < 1:
-        raise ValueError(f"--steps and --warmup must be >= 1, got {args.steps} and {args.warmup}")
+    if args.steps < MIN_WALK_STEPS:
+        raise ValueError(
+            f"--steps must be >= {MIN_WALK_STEPS} (the per-step comparison needs at least "
+            f"{MIN_WALK_STEPS} steps after the warm-up), got {args.steps}"
+        )
+    if args.warmup < 1:
+        raise ValueError(f"--warmup must be >= 1, got {args.warmup}")
+    if args.warmup + args.steps > MAX_WALK_STEPS:
+        raise ValueError(
+            f"--warmup + --steps must be <= {MAX_WALK_STEPS} steps (~0.7 s of wall time and a "
+            f"record in memory each), got {args.warmup} + {args.steps} = "
+            f"{args.warmup + args.steps}"
+        )
     if not 0.0 < args.leg_share < 1.0:
         raise ValueError(f"--leg-share must lie strictly between 0 and 1, got {args.leg_share}")
     out = Path(args.out)
@@ -167,13 +188,17 @@ def run(args) -> int:
         print(sec.checks_table().to_string(index=False))
         return 0 if sec.passed else 1
     n = args.warmup + args.steps
+    on_step = _progress_writer(out, n, quiet=args.json)
     if args.video:
-        path, run_ = walk_video(design, params, Path(args.video), steps=n)
+        path, run_ = walk_video(design, params, Path(args.video), steps=n, on_step=on_step)
         print(f"video: {path}")
     else:
-        run_ = walk(design, params, steps=n, push=push)
-    summ = gait_summary(run_, warmup=args.warmup)
+        run_ = walk(design, params, steps=n, push=push, on_step=on_step)
     run_.step_table().to_csv(out / "walk_mujoco_steps.csv", index=False)
+    run_.trajectory.to_csv(out / "walk_trajectory.csv", index=False)
+    if len(run_.completed_steps) < args.warmup + 2:
+        return _report_early_stop(args, run_, out)
+    summ = gait_summary(run_, warmup=args.warmup)
     rows = {}
     if len(run_.completed_steps) > args.warmup + 1:
         variants = [Variant(m, c) for m in ("one_step", "free") for c in (False, True)]
@@ -196,7 +221,10 @@ def run(args) -> int:
         steady = geo[geo["step"] >= args.warmup]
         summ["eq29_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err29_deg"])))
         summ["eq30_err_max_abs_deg"] = float(np.nanmax(np.abs(steady["err30_deg"])))
-    summ["reduced_model"] = rows
+    summ["reduced_model"] = rows or {
+        "status": f"not compared: {len(run_.completed_steps)} completed steps, the comparison "
+        f"needs more than warm-up + 1 = {args.warmup + 1}"
+    }
     if len(run_.completed_steps) > args.warmup + 2:
         from validation.walking.cases import score_run
 
@@ -218,8 +246,9 @@ def run(args) -> int:
                 "prediction_skill": r.skill.to_dict(orient="records"),
                 "closed_loop": _closed_loop_summary(r),
             }
+    (out / "walk_summary.json").write_text(_json(summ))
     if args.json:
-        print(json.dumps(summ, indent=2, default=float))
+        print(_json(summ))
     else:
         print(
             f"walker: legs {100 * args.leg_share:g} % of {design.total_mass:g} kg; "
@@ -248,6 +277,77 @@ def run(args) -> int:
             f"  tables: {out}/walk_*.csv; wall {run_.wall_s:.1f} s for {run_.t_end:.1f} s simulated"
         )
     return 1 if run_.fell else 0
+
+
+def _json(obj) -> str:
+    """Strict JSON: NaN and infinities (a metric with no sample) become ``null``."""
+    import math
+
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+
+    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
+
+
+def _progress_writer(out: Path, n: int, *, quiet: bool):
+    """``on_step`` of :func:`mujoco_models.walk.walk`: every :data:`PROGRESS_EVERY` heel strikes a
+    progress line on stderr (unless ``quiet``) and the step table so far rewritten to
+    ``walk_mujoco_steps.csv``, so a long or interrupted walk leaves what it has done."""
+    import sys
+
+    def on_step(partial) -> None:
+        k = len(partial.steps) - 1
+        if k % PROGRESS_EVERY and k != n:
+            return
+        partial.step_table().to_csv(out / "walk_mujoco_steps.csv", index=False)
+        if not quiet:
+            print(
+                f"  .. step {k}/{n} at t = {partial.t_end:.2f} s simulated, "
+                f"{partial.wall_s:.1f} s wall",
+                file=sys.stderr,
+            )
+
+    return on_step
+
+
+def _report_early_stop(args, run_, out: Path) -> int:
+    """A walk that stopped (a fall, or the time limit) before it had steps to compare after the
+    warm-up: say when and why, write what it has (step table, trajectory, summary), exit 1."""
+    done = len(run_.completed_steps)
+    summ = {
+        "stop_reason": run_.stop_reason,
+        "message": run_.message,
+        "fell": run_.fell,
+        "t_stop_s": run_.t_end,
+        "steps_without_fall": done,
+        "steps_requested": args.warmup + args.steps,
+        "warmup": args.warmup,
+        "reduced_model": {
+            "status": f"not compared: the walk stopped after {done} completed steps, before "
+            f"warm-up + 2 = {args.warmup + 2}"
+        },
+        "wall_s": run_.wall_s,
+    }
+    (out / "walk_summary.json").write_text(_json(summ))
+    if args.json:
+        print(_json(summ))
+    else:
+        what = "fell" if run_.fell else "stopped"
+        print(
+            f"walker {what} at t = {run_.t_end:.3f} s after {done} completed steps "
+            f"({run_.stop_reason}: {run_.message}); nothing to compare after {args.warmup} "
+            f"warm-up steps. Wrote {out}/walk_mujoco_steps.csv, walk_trajectory.csv, "
+            "walk_summary.json"
+        )
+    return 1
 
 
 def _closed_loop_summary(res) -> dict:

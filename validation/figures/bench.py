@@ -8,7 +8,7 @@ import pandas as pd
 
 from .style import new_figure, save
 
-__all__ = ["fig_time_vs_error"]
+__all__ = ["fig_time_vs_error", "fig_work_precision"]
 
 
 def fig_time_vs_error(methods: pd.DataFrame, path: str | Path, *, target_m: float) -> Path:
@@ -35,4 +35,26 @@ def fig_time_vs_error(methods: pd.DataFrame, path: str | Path, *, target_m: floa
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="best")
     ax.set_title("Section V sweep: time vs accuracy, one process, same machine", fontsize=9)
+    return save(fig, path, dpi=120)
+
+
+def fig_work_precision(curves: pd.DataFrame, path: str | Path, *, points: int) -> Path:
+    """The work-precision diagram: wall time for the grid against the max endpoint error vs exact
+    rolling, log-log, one line per family (fast path step counts, adaptive tolerances, MuJoCo
+    timesteps per integrator), each point labelled with its setting. ``curves``: columns
+    ``family``, ``setting``, ``wall_s``, ``err_max_m`` (:func:`validation.bench.work_precision_table`)."""
+    fig, ax = new_figure(figsize=(7.5, 5))
+    markers = {"fast path": "o", "adaptive": "s"}
+    for fam, g in curves.groupby("family", sort=False):
+        g = g.sort_values("err_max_m")
+        err = g["err_max_m"].clip(lower=1e-16)
+        (line,) = ax.loglog(err, g["wall_s"], marker=markers.get(fam, "^"), label=fam)
+        for e, t, lab in zip(err, g["wall_s"], g["setting"], strict=True):
+            ax.annotate(lab, (e, t), fontsize=6, xytext=(3, 3), textcoords="offset points",
+                        color=line.get_color())  # fmt: skip
+    ax.set_xlabel("max endpoint error vs exact rolling [m] (every rollout counted)")
+    ax.set_ylabel(f"wall time for {points} rollouts of 1 s [s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title("Work-precision: Section V rollouts, one process, same machine", fontsize=9)
     return save(fig, path, dpi=120)

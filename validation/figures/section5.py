@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.collections import LineCollection
 
 from reduced_model.design import PAPER_OPTIMUM
 
@@ -31,11 +32,13 @@ def fig_trails(data, path: str | Path, title: str | None = None) -> Path:
     y = tab.pivot(index="step", columns="trail", values="y_m").to_numpy()
     valid = tab[tab["step"] == 0].sort_values("trail")["valid"].to_numpy()
     fig, ax = new_figure(figsize=(7.5, 4.5))
-    for j in range(x.shape[1]):
-        ok = valid[j]  # neither left the usable surface nor lifted off
-        ax.plot(
-            x[:, j], y[:, j], color="0.15" if ok else "tab:red", lw=0.35, alpha=0.6 if ok else 0.4
-        )
+    # one collection per colour (a plot call per trail costs ~1 ms each, for ~550 trails)
+    for ok, color, alpha in ((True, "0.15", 0.6), (False, "tab:red", 0.4)):
+        cols = np.flatnonzero(valid == ok)  # ok: neither left the usable surface nor lifted off
+        if len(cols):
+            segs = np.stack([x[:, cols].T, y[:, cols].T], axis=-1)
+            ax.add_collection(LineCollection(segs, colors=color, linewidths=0.35, alpha=alpha))
+    ax.autoscale_view()
     ax.plot(
         data.optimum["x_m"],
         data.optimum["y_m"],

@@ -15,6 +15,7 @@ exception that would stop the study.
 from __future__ import annotations
 
 import functools
+import importlib
 import os
 import socket
 import time
@@ -55,7 +56,14 @@ def point(name: str, *, metrics=None, kinds=None):
     return deco
 
 
+#: Modules holding the point functions of the other bundled studies (imported on first lookup,
+#: so that they can import this module's registry without an import cycle).
+POINT_MODULES = ("validation.studies.work_precision",)
+
+
 def get_point_function(name) -> PointFunction:
+    for mod in POINT_MODULES:
+        importlib.import_module(mod)
     if not isinstance(name, str) or name not in POINTS:
         raise ValueError(f"unknown point function {name!r}; point functions: {', '.join(POINTS)}")
     return POINTS[name]
@@ -248,10 +256,3 @@ def drops_fidelity(case) -> dict:
         "restitution_eff_mean": float(np.mean(rest)),
         "restitution_eff_max": max(rest),
     }
-
-
-# ----------------------------------------------------------------------------------------------
-# the point functions of the other bundled studies, registered when this module is imported
-# ----------------------------------------------------------------------------------------------
-
-from . import work_precision  # noqa: E402, F401 - study (b): registers mujoco_work_precision
