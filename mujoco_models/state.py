@@ -360,11 +360,14 @@ def kinetic_energy(sim: SimModel, data: mujoco.MjData) -> float:
 def potential_energy(
     sim: SimModel, data: mujoco.MjData, *, correct_penetration: bool = True
 ) -> float:
-    """Gravitational potential ``m g z_com`` (J, zero at the floor), plus ``m g depth`` for the
-    deepest floor penetration when ``correct_penetration`` (see the module docstring)."""
+    """Gravitational potential ``-m g . c`` (J, zero at the world origin on the floor: ``m g z_com``
+    for gravity along -z), plus ``m g_n depth`` for the deepest floor penetration when
+    ``correct_penetration`` (see the module docstring; ``g_n`` is gravity's component along the
+    floor normal). Gravity is the model's vector ``opt.gravity``: an inclined floor is a level
+    one with gravity turned downhill (:mod:`reduced_model.slope`)."""
     m = sim.total_mass
-    z = float(data.subtree_com[sim.base_id][2])
-    pe = m * sim.gravity * z
+    c = np.asarray(data.subtree_com[sim.base_id], dtype=float)
+    pe = -m * float(np.dot(sim.model.opt.gravity, c))
     if correct_penetration:
         depth = max([c.depth for c in contacts(sim, data)] + [0.0])
         pe += m * sim.gravity * depth

@@ -103,3 +103,11 @@ def test_rolling_downhill_matches_mujoco():
     assert 1e-4 < m["orientation_max_mrad"] < 5.0, m
     mj_end = cmp.mujoco[["foot_contact_floor_x_m", "foot_contact_floor_y_m"]].to_numpy()[-1]
     assert mj_end @ [np.cos(np.radians(30.0)), np.sin(np.radians(30.0))] > 0.003
+    # MuJoCo's energy readout takes the potential of the turned gravity (mujoco_models.state):
+    # rolling downhill turns potential into kinetic energy, the sum stays within MuJoCo's
+    # soft-contact drift. With the potential of a vertical gravity the sum would change by the
+    # potential lost along the slope, m g sin(4 deg) x (several mm) ~ 1e-3 J.
+    E = cmp.mujoco["energy_J"].to_numpy()
+    ke = cmp.mujoco["kinetic_J"].to_numpy()
+    assert ke[-1] - ke[0] > 1e-4, "the body gained kinetic energy rolling downhill"
+    assert abs(E[-1] - E[0]) < 0.1 * (ke[-1] - ke[0]), (E[0], E[-1], ke[0], ke[-1])
