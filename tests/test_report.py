@@ -36,14 +36,31 @@ def _sections() -> list[Section]:
         Check("humanoid_drop: loss_rel_err_eq27_max", 0.019, 0.04),
         Check("humanoid_drop: measured_between_fraction", 1.0, 1.0, ">="),
     ]
-    fid = [{"leg_mass_fraction": f, "mode": "one_step", "compensated": False} for f in (0.01, 0.3)]
-    walk = Section("walking", "walking", summary={"fidelity": fid})
+    energy = [
+        {"leg_mass_fraction": 0.01, "eq27_missed_share": 0.51, "every_joint_locks_rel_err": 0.22},
+        {"leg_mass_fraction": 0.3, "eq27_missed_share": 0.58, "every_joint_locks_rel_err": 0.06},
+    ]
+    skill = [
+        {"case": c, "predictor": "causal, push-off none, lag", "metric": m, "skill_same_foot": k}
+        for c, m, k in (("steady", "step_time_ms", 0.2), ("steady", "trail_rms_mm", 0.1),
+                        ("push", "step_time_ms", 0.7), ("push", "trail_rms_mm", -0.6))
+    ]  # fmt: skip
+    walk = Section("walking", "walking",
+                   summary={"impact_energy_hypothesis_2": energy, "skill": skill})  # fmt: skip
     walk.checks = [
-        Check("one_step_trail_rms_mean", 2.45, 4.0, unit="mm"),
         Check("impact_energy_error_ratio_max_to_min_share", 5.4, 4.0, ">="),
-        Check("eq29_heading_err_max_abs", 0.075, 0.5, unit="deg"),
-        Check("eq30_heading_err_max_abs", 2.4, 4.0, unit="deg"),
-        Check("step_length_eq31_vs_mujoco", 3e-4, 0.01, unit="m"),
+        Check("turn_eq29_heading_err_max_abs", 1.5, 8.0, unit="deg"),
+        Check("turn_eq29_heading_err_max_abs_floor", 1.5, 1.0, ">=", unit="deg"),
+        Check("turn_heading_range", 20.7, 20.0, ">=", unit="deg"),
+        Check("step_length_eq31_vs_mujoco", 3e-4, 0.003, unit="m"),
+        Check("causal_steps_failed", 0.0, 0.0, unit="steps"),
+    ]
+    sbs = [{"metric": "trail_rms_mm", "g1_model": 10.5, "biped_model": 2.75},
+           {"metric": "Eq. 29 heading error max abs (deg)", "g1_model": 1.7, "biped_model": 0.1}]  # fmt: skip
+    g1 = Section("g1_walking", "G1", summary={"reduced": {"side_by_side": sbs}})
+    g1.checks = [
+        Check("steps_without_fall", 30.0, 20.0, ">=", unit="steps"),
+        Check("speed", 0.34, 0.2, ">=", unit="m/s"),
     ]
     s5 = Section("section5", "V", summary={"optimum": {"width_m": 0.2289, "speed_rad_s": 1.309}})
     s5.checks = [Check("section5: Newton d (fast path)", 1.6e-13, 1e-9)]
@@ -56,7 +73,7 @@ def _sections() -> list[Section]:
                     "mujoco_no_spin_implicitfast": {"ratio_to_fast": 33.0, **err}},
         "targets": [{"target": "fast path >= 10x faster than no_spin implicitfast", "bound": ">= 10",
                      "met": True}]})  # fmt: skip
-    return [robots, drops, roll, hum, walk, s5, s5o, bench]
+    return [robots, drops, roll, hum, walk, g1, s5, s5o, bench]
 
 
 def _by_key(secs) -> dict:
@@ -66,7 +83,8 @@ def _by_key(secs) -> dict:
 def test_every_row_holds_on_passing_sections():
     v = _by_key(_sections())
     assert [x.status for x in v.values()] == [
-        HOLDS, HOLDS_UNDER, HOLDS, HOLDS_UNDER, HOLDS_UNDER, HOLDS, HOLDS, HOLDS]  # fmt: skip
+        HOLDS, HOLDS_UNDER, HOLDS, HOLDS_UNDER, HOLDS_UNDER, HOLDS_UNDER, HOLDS_UNDER, HOLDS, HOLDS,
+        HOLDS]  # fmt: skip
     # the numbers come from the sections, with units and bounds
     assert v["theorem1"].value == 0.027 and v["theorem1"].bound == "0.005 to 0.06 mm"
     assert "266 mm" in v["theorem1"].text
@@ -84,8 +102,11 @@ def test_every_row_holds_on_passing_sections():
         ("theorem1", "heel_to_toe", 1, 0.2),  # above the band
         ("theorem1", "heel_to_toe", 0, 0.001),  # below the band: MuJoCo too close to be true
         ("hyp2", "humanoid_drop", 0, 0.3),
-        ("hyp5", "walking", 1, 1.5),
-        ("gait", "walking", 3, 7.0),
+        ("hyp5", "walking", 0, 1.5),
+        ("gait", "walking", 1, 9.0),
+        ("gait", "walking", 3, 12.0),  # the turn did not turn: Eq. 29 was not tested
+        ("prediction", "walking", 5, 2.0),
+        ("humanoid", "g1_walking", 0, 5.0),
         ("design", "section5_optimum", 0, 0.5),
     ],
 )
@@ -100,9 +121,22 @@ def test_a_perturbed_section_changes_its_verdict(key, section, check, value):
     assert v.status == FAILS
     assert v.text.startswith("fails where") and c.name in v.text
     # rows that do not read the perturbed section keep their verdict
-    readers = {"walking": {"hyp5", "gait"}, "humanoid_drop": {"hyp2", "impacts"}}
+    readers = {"walking": {"hyp5", "gait", "prediction"}, "humanoid_drop": {"hyp2", "impacts"}}
     others = {k: x.status for k, x in _by_key(secs).items() if k not in readers.get(section, {key})}
     assert FAILS not in others.values()
+
+
+def test_prediction_and_gait_rows_follow_the_numbers():
+    """Persistence beating the model in most cells makes the prediction row 'fails'; an Eq. 29
+    error above the claim's 2 deg (inside the regression band) makes the gait row 'holds under'."""
+    secs = _sections()
+    walk = next(s for s in secs if s.key == "walking")
+    for r in walk.summary["skill"]:
+        r["skill_same_foot"] = -abs(r["skill_same_foot"])
+    walk.checks[1] = replace(walk.checks[1], value=3.9)
+    v = _by_key(secs)
+    assert v["prediction"].status == FAILS and "0 of 4" in v["prediction"].text
+    assert v["gait"].status == HOLDS_UNDER and "missing the 2 deg" in v["gait"].text
 
 
 def test_missed_speed_target_and_missing_sections():

@@ -272,41 +272,125 @@ def _hyp2(run: _Run) -> Verdict:
 
 
 def _hyp5(run: _Run) -> Verdict:
-    c = _need_any(run, "walking", "one_step_trail_rms_mean", "input_replay_trail_rms_mean")
     r = _need(run, "walking", "impact_energy_error_ratio_max_to_min_share")
-    fid = [
-        f
-        for f in run.sec("walking").summary.get("fidelity", [])
-        if f.get("mode") == "one_step" and not f.get("compensated")
-    ]
-    shares = sorted(float(f["leg_mass_fraction"]) for f in fid)
-    span = f"{num(100 * shares[0], '%')} to {num(100 * shares[-1], '%')}" if shares else "?"
+    energy = run.sec("walking").summary.get("impact_energy_hypothesis_2", [])
+    if not energy:
+        raise _Missing("the walking section has no impact-energy table")
+    lo = min(energy, key=lambda e: e["leg_mass_fraction"])
+    hi = max(energy, key=lambda e: e["leg_mass_fraction"])
     text = (
-        f"holds within {num(c.value, 'mm')} one-step trail RMS (bound {c.bound_text('mm')}) for "
-        f"legs from {span} of the mass; what the model misses grows with the legs: its impact-energy "
-        f"error is {num(r.value, '', 2)}x larger at the heaviest legs than at the lightest (check "
-        f"{r.bound_text()})"
+        f"holds only as far as the impact goes: what Eq. 27 on the locked inertia misses of "
+        f"MuJoCo's heel-strike loss grows {num(r.value)}x from legs at "
+        f"{num(100 * lo['leg_mass_fraction'], '%')} to {num(100 * hi['leg_mass_fraction'], '%')} of "
+        f"the mass (check {r.bound_text()}), yet it misses "
+        f"{num(100 * lo['eq27_missed_share'], '%')} already at "
+        f"{num(100 * lo['leg_mass_fraction'], '%')} (reading hypothesis 2 as every joint locking: "
+        f"within {num(100 * abs(lo['every_joint_locks_rel_err']), '%')} there, "
+        f"{num(100 * abs(hi['every_joint_locks_rel_err']), '%')} at "
+        f"{num(100 * hi['leg_mass_fraction'], '%')})"
     )
-    st, text = _status([c, r], HOLDS_UNDER, text)
-    return Verdict("hyp5", "Hypothesis 5: legs light compared with the body", st, text, c.value,
-                   "mm", _bound(c, "mm"), "walking", (c.name, r.name))  # fmt: skip
+    used = [r]
+    grid = run.check("study_walking_fidelity", "causal step-time error, heavy / light legs")
+    if grid is not None:
+        used.append(grid)
+        text += (
+            f"; the causal step-time error is {num(grid.value)}x larger with heavy legs than with "
+            f"light ones (walking fidelity study)"
+        )
+    st, text = _status(used, HOLDS_UNDER, text)
+    return Verdict("hyp5", "Hypothesis 5: legs light compared with the body", st, text, r.value,
+                   "x", _bound(r), "walking", tuple(b.name for b in used))  # fmt: skip
+
+
+#: The bound set for Eq. 29's heading on a turn before the turn was run (the section's checks
+#: are regression bands around the measured value; this is the claim's).
+EQ29_TURN_CLAIM_DEG = 2.0
 
 
 def _gait(run: _Run) -> Verdict:
-    e29 = _need_any(run, "walking", "eq29_heading_err_max_abs", "turn_eq29_heading_err_max_abs")
+    e29 = _need(run, "walking", "turn_eq29_heading_err_max_abs")
+    floor = run.check("walking", "turn_eq29_heading_err_max_abs_floor")
+    span = _need(run, "walking", "turn_heading_range")
     e31 = _need(run, "walking", "step_length_eq31_vs_mujoco")
-    e30 = run.check("walking", "eq30_heading_err_max_abs")
+    used = [b for b in (e29, floor, span, e31) if b is not None]
+    within = e29.value <= EQ29_TURN_CLAIM_DEG
     text = (
-        f"Eq. 29 holds to {num(e29.value, 'deg')} of MuJoCo's heading (bound "
-        f"{e29.bound_text('deg')}; `{e29.name}`)"
-        + (f", Eq. 30 to {num(e30.value, 'deg')} (bound {e30.bound_text('deg')})" if e30 else "")
-        + f", Eq. 31's step length to {num(1e3 * e31.value, 'mm')} (bound "
-        f"{e31.bound_text('mm', 1e3)}), over the steady steps of the walk"
+        f"Eq. 29 gives the walking direction within {num(e29.value, 'deg')} of MuJoCo's heading "
+        f"over a {num(span.value, 'deg')} turn ("
+        + ("within" if within else "missing")
+        + f" the {num(EQ29_TURN_CLAIM_DEG, 'deg')} set beforehand"
+        + ("" if within else ": the heading prediction degrades while the heading changes")
+        + f"), Eq. 31's step length within {num(1e3 * e31.value, 'mm')} (bound "
+        f"{e31.bound_text('mm', 1e3)}; a test shows it is not an identity)"
     )
-    used = [b for b in (e29, e30, e31) if b is not None]
-    st, text = _status(used, HOLDS, text)
+    st, text = _status(used, HOLDS if within else HOLDS_UNDER, text)
     return Verdict("gait", "Eq. 29-31: gait geometry", st, text, e29.value, "deg",
-                   _bound(e29, "deg"), "walking", tuple(b.name for b in used))  # fmt: skip
+                   f"<= {num(EQ29_TURN_CLAIM_DEG, 'deg')} (claim)", "walking",
+                   tuple(b.name for b in used))  # fmt: skip
+
+
+def _prediction(run: _Run) -> Verdict:
+    sec = _need_sec(run, "walking")
+    rows = [
+        r for r in sec.summary.get("skill", []) if str(r.get("predictor", "")).startswith("causal")
+    ]
+    if not rows:
+        raise _Missing("the walking section has no causal skill table")
+    wins = [
+        r for r in rows if r["skill_same_foot"] == r["skill_same_foot"] and r["skill_same_foot"] > 0
+    ]
+    steady = [r for r in rows if r["case"] == "steady"]
+    steady_wins = [r for r in steady if r["skill_same_foot"] > 0]
+    failed = _need(run, "walking", "causal_steps_failed")
+    text = (
+        f"the causal one-step predictor (MuJoCo's state at heel strike only, the controller's "
+        f"laws on the reduced state) beats persistence (the previous same-foot step) in "
+        f"{len(wins)} of {len(rows)} (case, metric) cells and in {len(steady_wins)} of "
+        f"{len(steady)} on the steady gait"
+        + (
+            "; where it wins: " + ", ".join(f"{w['metric']} on {w['case']}" for w in wins)
+            if wins
+            else ""
+        )
+        + f"; {num(failed.value)} predicted steps failed"
+    )
+    status = FAILS if len(wins) < len(rows) / 2 else HOLDS_UNDER
+    if not failed.passed:
+        status, text = FAILS, "fails where " + _failing([failed])
+    best = max(rows, key=lambda r: r["skill_same_foot"])
+    return Verdict("prediction", "Walking: the reduced model predicts the next step (vs persistence)",
+                   status, text, float(best["skill_same_foot"]), "skill",
+                   "> 0 beats persistence", "walking", (failed.name,))  # fmt: skip
+
+
+def _humanoid(run: _Run) -> Verdict:
+    sec = _need_sec(run, "g1_walking")
+    walked = _need(run, "g1_walking", "steps_without_fall")
+    speed = _need(run, "g1_walking", "speed")
+    red = sec.summary.get("reduced")
+    text = f"G1 walks {num(walked.value)} steps at {num(speed.value, 'm/s')} in MuJoCo"
+    used = [walked, speed]
+    if red:
+        sbs = {r["metric"]: r for r in red.get("side_by_side", [])}
+        parts = []
+        for m, label, unit in (("trail_rms_mm", "trail", "mm"), ("step_time_ms", "step time", "ms"),
+                               ("vcom_post_mm_s", "post-impact CoM velocity", "mm/s")):  # fmt: skip
+            if m in sbs:
+                parts.append(
+                    f"{label} {num(sbs[m]['g1_model'], unit)} (biped {num(sbs[m]['biped_model'], unit)})"
+                )
+        geo = {k: v for k, v in sbs.items() if k.startswith("Eq. 29")}
+        text += (
+            "; its reduced model (whole robot locked at each strike, Eq. 2): "
+            + ", ".join(parts)
+            + (f"; Eq. 29 within {num(next(iter(geo.values()))['g1_model'], 'deg')}" if geo else "")
+            + ": the gait geometry holds for a real mass distribution, the step-level motion "
+            "does not (G1's upper body turns about the servoed stance hip)"
+        )
+    st, text = _status(used, HOLDS_UNDER, text)
+    return Verdict("humanoid", "A real humanoid (Unitree G1) reduced to one rolling body", st, text,
+                   walked.value, "steps", walked.bound_text("steps"), "g1_walking",
+                   tuple(b.name for b in used))  # fmt: skip
 
 
 def _design(run: _Run) -> Verdict:
@@ -374,6 +458,18 @@ VERDICT_ROWS: list[tuple[str, str, str, Callable[[_Run], Verdict]]] = [
     ("theorem1", "Theorem 1: rolling without slip on a convex foot", "heel_to_toe", _rolling),
     ("hyp2", "Hypothesis 2: joints locked through the impact", "humanoid_drop", _hyp2),
     ("hyp5", "Hypothesis 5: legs light compared with the body", "walking", _hyp5),
+    (
+        "prediction",
+        "Walking: the reduced model predicts the next step (vs persistence)",
+        "walking",
+        _prediction,
+    ),
+    (
+        "humanoid",
+        "A real humanoid (Unitree G1) reduced to one rolling body",
+        "g1_walking",
+        _humanoid,
+    ),
     ("gait", "Eq. 29-31: gait geometry", "walking", _gait),
     ("design", "Section V: foot-shape design (d = 0 at the optimum)", "section5", _design),
     ("speed", "Speed of the fast path (not a claim of the paper)", "bench", _speed),
