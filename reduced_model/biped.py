@@ -22,7 +22,13 @@ Frames (all right-handed, ``x`` forward, ``y`` left, ``z`` up at the neutral pos
     ``y``; ankle roll ``x``), so a mirror-symmetric posture has equal pitch angles and opposite roll
     and yaw angles on the two sides.
 
-This module is numpy/scipy only; it never imports MuJoCo.
+Robot soles
+    The ellipsoidal soles of the real humanoids (:class:`RobotSole`, :data:`ROBOT_SOLES`,
+    :func:`robot_soles`) are in :mod:`reduced_model.soles`, re-exported here.
+
+This module is numpy/scipy only; it never imports MuJoCo. It is longer than most because it is one
+thing: the parametric biped, its description, kinematics and locked inertia together with the
+parameter record (:class:`BipedParams`) that builds it.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ from scipy.optimize import minimize
 from .body import RigidBody
 from .foot import EllipsoidFoot
 from .inertia import locked_inertia
+from .soles import ROBOT_SOLES, RobotSole, robot_soles
 from .spatial import homogeneous, inverse_pose, so3_exp
 
 __all__ = [
@@ -528,59 +535,3 @@ def _describe(p: BipedParams) -> BipedDescription:
         m_ft, sole.center.copy(), uniform_ellipsoid_inertia(m_ft, axes), {"sole": sole}, name="foot"
     )
     return BipedDescription(pelvis, thigh, shank, foot, hip_width, thigh_length, shank_length, name)
-
-
-# ----------------------------------------------------------------------------------------------
-# Ellipsoidal soles of the real humanoids
-# ----------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RobotSole:
-    """An ellipsoidal sole attached to a robot's foot frame.
-
-    ``center`` is the ellipsoid centre in the foot frame (the frame named in
-    :mod:`reduced_model.robots`), ``semi_axes`` its semi-axes along the foot frame's axes (m).
-    ``source`` says where the numbers come from.
-    """
-
-    semi_axes: tuple[float, float, float]
-    center: tuple[float, float, float]
-    source: str
-
-    def foot(self, name: str) -> EllipsoidFoot:
-        return EllipsoidFoot(
-            np.asarray(self.semi_axes, dtype=float), np.asarray(self.center, dtype=float), name=name
-        )
-
-
-def _sole_frame(semi_axes, source):
-    """A sole frame on the bottom of the foot: the ellipsoid's lowest point is the frame origin."""
-    return RobotSole(tuple(semi_axes), (0.0, 0.0, float(semi_axes[2])), source)
-
-
-#: Soles for the robots whose foot frame and sole are known. The same sole on both feet.
-ROBOT_SOLES: dict[str, RobotSole] = {
-    "talos": _sole_frame(
-        (0.11, 0.07, 0.03), "sole frame *_sole_link on the sole; TALOS foot ~0.22 x 0.14 m"
-    ),
-    "g1": RobotSole(
-        (0.10, 0.04, 0.02),
-        (0.035, 0.0, -0.015),
-        "ankle frame *_ankle_roll_link; the URDF's four contact spheres span x -0.055..0.125 m, "
-        "|y| <= 0.035 m, bottom at z = -0.035 m",
-    ),
-    "icub": _sole_frame((0.065, 0.03, 0.015), "sole frame [lr]_sole; iCub foot ~0.13 x 0.06 m"),
-    "romeo": _sole_frame((0.11, 0.05, 0.025), "sole frame [lr]_sole; Romeo foot ~0.22 x 0.1 m"),
-}
-
-
-def robot_soles(name: str) -> RobotSole:
-    """The sole placed on both feet of robot ``name``; a clear error for robots without one."""
-    try:
-        return ROBOT_SOLES[name]
-    except KeyError:
-        raise ValueError(
-            f"no ellipsoidal sole is defined for robot {name!r}; "
-            f"robots with soles: {sorted(ROBOT_SOLES)}"
-        ) from None

@@ -36,19 +36,31 @@ missing or unknown field, or a non-physical value, is an error naming the field.
 Instead of explicit mass properties, ``[body]`` may take ``robot = "talos"``, ``posture`` and
 ``part = "torso_and_stance_leg"`` (the locked inertia by Eq. 2 of every body except the swing leg,
 in the stance sole frame) or ``part = "whole"`` (the whole robot, in the stance sole frame).
+
+The typed field reader (:class:`FieldReader`, :class:`CaseError`, :func:`load_toml`) is in
+:mod:`reduced_model.case_fields` and the run budgets in :mod:`reduced_model.budgets`, both
+re-exported here; :func:`budgeted_rolling`, which counts a run's evaluations, stays here (it
+reads :data:`RHS_BUDGET` from this module).
 """
 
 from __future__ import annotations
 
-import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from .body import GRAVITY, RigidBody
+from .budgets import (
+    BYTES_PER_SAMPLE,
+    MEMORY_BUDGET_BYTES,
+    RHS_BUDGET,
+    STEP_BUDGET,
+    RunBudgetExceeded,
+    check_sample_budget,
+    check_step_budget,
+)
+from .case_fields import CaseError, FieldReader, load_toml
 from .foot import WHOLE_SURFACE_DEG, EllipsoidFoot
 from .rolling import (
     DEFAULT_MAX_LEAN_DEG,
@@ -88,66 +100,6 @@ VALIDATION_SECTIONS = ("validation", "mujoco", "tolerances")
 MASS_RANGE_KG = (1e-3, 1e4)
 
 
-class CaseError(ValueError):
-    """A case file is malformed: the message names the file and the field."""
-
-
-class RunBudgetExceeded(RuntimeError):
-    """A run needed more right-hand-side evaluations than its budget (:data:`RHS_BUDGET`)."""
-
-
-def _env_number(name: str, default: float) -> float:
-    v = os.environ.get(name)
-    if v is None:
-        return default
-    try:
-        x = float(v)
-    except ValueError:
-        raise ValueError(f"environment variable {name} must be a number, got {v!r}") from None
-    if not x > 0:
-        raise ValueError(f"environment variable {name} must be > 0, got {v!r}")
-    return x
-
-
-#: Memory a run's samples may take (bytes): 1 GiB, or ``TESTBED_MEMORY_BUDGET_MB``.
-MEMORY_BUDGET_BYTES = int(_env_number("TESTBED_MEMORY_BUDGET_MB", 1024) * 2**20)
-#: Memory one sample takes, an upper estimate (bytes): the reduced state (12 floats), Theorem 1's
-#: terms at the samples (~150 floats), the 33-column table, and MuJoCo's row of ~40 Python floats
-#: in a dict (~2 KB); measured peaks are below it.
-BYTES_PER_SAMPLE = 4096
-#: Right-hand-side evaluations (with event evaluations) of one reduced-model run: ~40 s at ~200 us
-#: each. A bundled roll takes ~500 per second simulated; a near-flat foot (a semi-axis of 1e-7 m)
-#: makes the problem so stiff that DOP853's step shrinks without bound.
-RHS_BUDGET = int(_env_number("TESTBED_RHS_BUDGET", 200_000))
-#: MuJoCo steps of one run (~3 min of RK4 with sampling): ``TESTBED_STEP_BUDGET`` overrides.
-STEP_BUDGET = int(_env_number("TESTBED_STEP_BUDGET", 10_000_000))
-
-
-def check_sample_budget(n_samples: float, what: str) -> None:
-    """Refuse up front a run whose ``n_samples`` would take more than :data:`MEMORY_BUDGET_BYTES`.
-
-    Raises:
-        ValueError: naming ``what``, the number of samples, the memory and the budget.
-    """
-    need = float(n_samples) * BYTES_PER_SAMPLE
-    if not need <= MEMORY_BUDGET_BYTES:
-        raise ValueError(
-            f"{what}: {float(n_samples):.4g} samples would take ~{need / 2**30:.3g} GiB "
-            f"({BYTES_PER_SAMPLE} B each), over the memory budget of "
-            f"{MEMORY_BUDGET_BYTES / 2**30:.3g} GiB (at most "
-            f"{MEMORY_BUDGET_BYTES // BYTES_PER_SAMPLE} samples; TESTBED_MEMORY_BUDGET_MB raises it)"
-        )
-
-
-def check_step_budget(n_steps: float, what: str) -> None:
-    """Refuse up front a MuJoCo run of more than :data:`STEP_BUDGET` steps."""
-    if not float(n_steps) <= STEP_BUDGET:
-        raise ValueError(
-            f"{what}: {float(n_steps):.4g} steps, over the step budget of {STEP_BUDGET} "
-            f"(TESTBED_STEP_BUDGET raises it)"
-        )
-
-
 def budgeted_rolling(body, stance, y0, *, rhs_budget: int | None = None, **kw) -> RollingResult:
     """:func:`reduced_model.rolling.simulate_rolling` within ``rhs_budget`` evaluations of
     Theorem 1 (default :data:`RHS_BUDGET`).
@@ -181,167 +133,6 @@ def budgeted_rolling(body, stance, y0, *, rhs_budget: int | None = None, **kw) -
         return zero if user is None else user(t, y)
 
     return simulate_rolling(body, stance, y0, applied_wrench=counted, **kw)
-
-
-class FieldReader:
-    """Reads typed fields from a TOML table, remembering which keys were used."""
-
-    def __init__(self, table: dict, path: str, source: str):
-        if not isinstance(table, dict):
-            raise CaseError(f"{source}: [{path}] must be a table, got {type(table).__name__}")
-        self.table, self.path, self.source = table, path, source
-        self.used: set[str] = set()
-        #: every key asked for, present or not: the table's schema, listed in errors
-        self.known: set[str] = set()
-
-    def _name(self, key: str) -> str:
-        return f"{self.path}.{key}" if self.path else key
-
-    def error(self, key: str, msg: str) -> CaseError:
-        return CaseError(f"{self.source}: field '{self._name(key)}' {msg}")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def raw(self, key: str, default: Any = ..., *, required: bool = True):
-        self.known.add(key)
-        if key in self.table:
-            self.used.add(key)
-            return self.table[key]
-        if default is ... and required:
-            raise CaseError(f"{self.source}: missing field '{self._name(key)}'")
-        return None if default is ... else default
-
-    def number(
-        self, key: str, default: Any = ..., *, positive: bool = False, nonnegative: bool = False
-    ) -> float | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(key, f"must be a number, got {v!r}")
-        v = float(v)
-        if not np.isfinite(v):
-            raise self.error(key, f"must be finite, got {v}")
-        if positive and v <= 0:
-            raise self.error(key, f"must be > 0, got {v}")
-        if nonnegative and v < 0:
-            raise self.error(key, f"must be >= 0, got {v}")
-        return v
-
-    def integer(self, key: str, default: Any = ..., *, minimum: int | None = None) -> int | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.error(key, f"must be an integer, got {v!r}")
-        if minimum is not None and v < minimum:
-            raise self.error(key, f"must be >= {minimum}, got {v}")
-        return v
-
-    def string(self, key: str, default: Any = ..., *, choices=None) -> str | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        if not isinstance(v, str):
-            raise self.error(key, f"must be a string, got {v!r}")
-        if choices is not None and v not in choices:
-            raise self.error(key, f"is {v!r}; expected one of {list(choices)}")
-        return v
-
-    def boolean(self, key: str, default: Any = ...) -> bool | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        if not isinstance(v, bool):
-            raise self.error(key, f"must be true or false, got {v!r}")
-        return v
-
-    def array(self, key: str, shape: tuple[int, ...], default: Any = ...) -> np.ndarray | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise self.error(
-                key, f"must be an array of numbers with shape {shape}, got {v!r}"
-            ) from None
-        if a.shape != shape:
-            raise self.error(key, f"must have shape {shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise self.error(key, f"has non-finite entries: {a.tolist()}")
-        return a
-
-    def quaternion(self, key: str, default: Any = ..., *, tol: float = 1e-3) -> np.ndarray | None:
-        """A unit quaternion ``(w, x, y, z)``: ``| |q| - 1 | <= tol`` (1e-3 allows a quaternion
-        written to 4 digits; a scaled one is a mistake, not a rotation)."""
-        q = self.array(key, (4,), default)
-        if q is None:
-            return None
-        n = float(np.linalg.norm(q))
-        if not abs(n - 1.0) <= tol:
-            raise self.error(
-                key,
-                f"must be a unit quaternion (w, x, y, z) with |q| = 1 within {tol:g}, "
-                f"got {q.tolist()} with |q| = {n:.6g}",
-            )
-        return q
-
-    def bounded(self, key: str, default: Any, lo: float, hi: float, *, lo_open=True, what=""):
-        """A number in ``(lo, hi]`` (``[lo, hi]`` when ``lo_open`` is False)."""
-        v = self.number(key, default)
-        if v is None:
-            return None
-        ok = (v > lo if lo_open else v >= lo) and v <= hi
-        if not ok:
-            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-            raise self.error(key, f"must be in {rng}{what}, got {v:g}")
-        return v
-
-    def sub(self, key: str, *, required: bool = True) -> FieldReader | None:
-        v = self.raw(key, required=required)
-        if v is None:
-            return None
-        return FieldReader(v, self._name(key), self.source)
-
-    def finish(self) -> None:
-        unknown = sorted(set(self.table) - self.used)
-        if unknown:
-            where = f"[{self.path}]" if self.path else "the top level"
-            raise CaseError(
-                f"{self.source}: unknown field(s) {unknown} in {where}; "
-                f"known here: {sorted(self.known | self.used)}"
-            )
-
-    def wrap(self, key: str, fn):
-        """Run ``fn`` and re-raise its ValueError as a CaseError naming ``key``."""
-        try:
-            return fn()
-        except CaseError:
-            raise
-        except ValueError as exc:
-            raise self.error(key, f"is invalid: {exc}") from None
-
-
-def load_toml(path: str | Path) -> dict:
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"case file {p} does not exist")
-    if p.is_dir():
-        raise CaseError(f"{p} is a directory; expected a TOML case file")
-    try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{p}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise CaseError(
-            f"{p}: not UTF-8 text (byte {exc.object[exc.start : exc.start + 1]!r} at offset "
-            f"{exc.start}); a case file is TOML, which is UTF-8"
-        ) from None
-    except OSError as exc:
-        raise CaseError(f"{p}: cannot be read: {exc.strerror or exc}") from None
 
 
 @dataclass(frozen=True, eq=False)

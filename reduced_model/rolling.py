@@ -25,14 +25,17 @@ layout, the initial state, the stop reasons and the run's record are in
 integration with events (:func:`simulate_rolling`, in named pieces: the right-hand side with its
 non-finite guard, the stop events, the integration with non-finite recovery, the sampling).
 The terms and the integrator share this module on purpose: the perturbation tests replace
-``reduced_model.rolling._ad_matrix`` and must reach both the reference and the fast path.
+``reduced_model.rolling._ad_matrix`` and must reach both the reference and the fast path. It is
+longer than most because it is one thing, Theorem 1 with the reference integration that the
+compiled kernels transcribe, which a reader checks against the paper side by side.
 
 Integrators: by default (``integrator=None`` -> :data:`DEFAULT_INTEGRATOR`, ``"auto"``) a run on
 an ellipsoid foot without an applied wrench uses the compiled DOP853 of
 :mod:`reduced_model.compiled` (a transcription of this module, tested against it); every other run
-uses SciPy's ``solve_ivp(method="DOP853")`` on the numpy formulation here. A perturbation test of
-this numpy formulation selects it explicitly (``DEFAULT_INTEGRATOR = "scipy"``, and
-``reduced_model.fast.DEFAULT_BACKEND = "numpy"`` for the fast path).
+uses SciPy's ``solve_ivp(method="DOP853")`` on the numpy formulation here (the choice is
+:mod:`reduced_model.integrators`; the compiled run, :func:`reduced_model.compiled.simulate_rolling`).
+A perturbation test of this numpy formulation selects it explicitly (``DEFAULT_INTEGRATOR =
+"scipy"``, and ``reduced_model.fast.DEFAULT_BACKEND = "numpy"`` for the fast path).
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ import numpy as np
 from . import _batch as B
 from .body import GRAVITY, RigidBody
 from .foot import FootSurface
+from .integrators import INTEGRATORS as INTEGRATORS  # re-exported: simulate_rolling's choices
+from .integrators import choose_integrator
 from .rolling_state import (
     SPIN_MODES,
     Q,
@@ -55,7 +60,7 @@ from .rolling_state import (
     n_rolling_dofs,
     state_table,
 )
-from .slope import as_gravity_vector, is_level
+from .slope import as_gravity_vector
 from .spatial import quat_normalize, quat_to_matrix
 
 __all__ = [
@@ -436,12 +441,11 @@ def _tabulate(body, stance, k, ts, Y, g, applied_wrench):
     return state_table(body, ts, Y, R=terms.R, r_1=terms.r_1, T=terms.T, W_c=W_c, g=g)
 
 
-#: What ``simulate_rolling(integrator=...)`` accepts.
-INTEGRATORS = ("auto", "compiled", "scipy")
 #: The integrator ``simulate_rolling`` uses when its ``integrator`` argument is ``None``; read at
 #: call time. A test that perturbs this module's numpy formulation (e.g. replaces
 #: :func:`_ad_matrix`) sets it to ``"scipy"``, the only path that runs that formulation; the
-#: compiled kernels have their own perturbation evidence (``tests/test_compiled.py``).
+#: compiled kernels have their own perturbation evidence (``tests/test_compiled.py``). The choice
+#: itself (:data:`INTEGRATORS`) is in :mod:`reduced_model.integrators`.
 DEFAULT_INTEGRATOR = "auto"
 
 
@@ -451,64 +455,15 @@ DEFAULT_INTEGRATOR = "auto"
 DEFAULT_MAX_LEAN_DEG = 90.0
 
 
-def _reference_only(body, stance, strike_feet, g) -> str | None:
-    """Why only SciPy's path can run this case (the compiled kernel assumes a level floor and a
-    bounded usable surface), or ``None``."""
-    if not is_level(g):
-        return "an inclined floor (gravity vector) is not in the compiled kernel"
-    for name in (stance, *strike_feet):
-        if getattr(body.foot(name), "whole_surface", False):
-            return f"foot {name!r} is usable over its whole surface"
-    return None
-
-
 def _choose_integrator(
     integrator, body, stance, strike_feet, applied_wrench, stop_on_strike, g=GRAVITY
 ):
-    """``"compiled"`` or ``"scipy"`` for this case: ``"auto"`` is the compiled DOP853 where it
-    supports the case (:func:`reduced_model.compiled.supports_adaptive`, a level floor and feet
-    with a bounded usable surface), else SciPy's."""
+    """:func:`reduced_model.integrators.choose_integrator`, ``None`` read as
+    :data:`DEFAULT_INTEGRATOR` at call time."""
     if integrator is None:
         integrator = DEFAULT_INTEGRATOR
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}")
-    if integrator == "scipy":
-        return "scipy"
-    from . import compiled
-
-    why = _reference_only(body, stance, strike_feet, g) or compiled.supports_adaptive(
-        body, stance, strike_feet, applied_wrench, stop_on_strike
-    )
-    if integrator == "compiled":
-        if why is not None:
-            raise ValueError(f"integrator 'compiled' cannot run this case: {why}")
-        return "compiled"
-    return "compiled" if why is None else "scipy"
-
-
-def _simulate_compiled(body, stance, y0, k, spin, sample_dt, g, run: dict) -> RollingResult:
-    """:func:`simulate_rolling` on :func:`reduced_model.compiled.adaptive_rolling`."""
-    from . import compiled
-
-    sol = compiled.adaptive_rolling(body, stance, y0, spin=spin, g=g, **run)
-    ts = _sample_times(run["t0"], sol.stop_time, sample_dt, sol.t)
-    Y = sol(ts) if len(ts) > 1 else y0[None, :]
-    if sol.event_index is not None:
-        Y[-1] = sol.y_stop
-    reason = sol.stop_reason
-    reason = StopReason(reason) if reason in StopReason._value2member_map_ else reason
-    return RollingResult(
-        t=ts,
-        y=Y,
-        spin=spin,
-        stance=stance,
-        stop_reason=reason,
-        stop_time=sol.stop_time,
-        message=sol.message,
-        body=body,
-        g=g,
-        table=_tabulate(body, stance, k, ts, Y, g, None),
-        n_rhs=sol.n_rhs,
+    return choose_integrator(
+        integrator, body, stance, strike_feet, applied_wrench, stop_on_strike, g
     )
 
 
@@ -568,10 +523,14 @@ def simulate_rolling(
         integrator, body, stance, strike_feet, applied_wrench, stop_on_strike, g
     )
     if use == "compiled":
-        run = dict(duration=duration, rtol=rtol, atol=atol, strike_feet=strike_feet, t0=t0)
-        run.update(max_lean_deg=max_lean_deg, friction=friction, max_step=max_step)
-        run.update(strike_tol=strike_tol)
-        return _simulate_compiled(body, stance, y0, k, spin, sample_dt, g, run)
+        from . import compiled
+
+        return compiled.simulate_rolling(
+            body, stance, y0, spin=spin, duration=duration, sample_dt=sample_dt, rtol=rtol,
+            atol=atol, g=g, strike_feet=strike_feet, stop_on_strike=stop_on_strike,
+            max_lean_deg=max_lean_deg, friction=friction, t0=t0, max_step=max_step,
+            strike_tol=strike_tol,
+        )  # fmt: skip
     counter = {"n": 0}
     terms_at = _terms_function(body, foot, k, g, applied_wrench)
     events, names = _stop_events(
