@@ -1,7 +1,9 @@
-"""A walking controller for the example-robot-data humanoids in MuJoCo (issue 16; Unitree G1).
+"""A walking controller for the example-robot-data humanoids in MuJoCo (issue 16; G1, TALOS).
 
 The same structure as the parametric walker's (:mod:`mujoco_models.gait_controller`, described in
 ``docs/walking.md``), built on the robot's own pinocchio model:
+
+Robot-agnostic where it names joints: a :class:`HumanoidJoints` map gives each leg joint's role.
 
 * **Phases.** Single stance on one foot; the swing foot's first floor contact after
   ``min_swing_s`` is the heel strike: stance and swing swap at that instant.
@@ -52,7 +54,11 @@ __all__ = [
     "LEG_JOINTS",
     "SIDES",
     "STANCE_LOCKED",
+    "HumanoidJoints",
+    "G1_JOINTS",
     "G1_STANCE",
+    "TALOS_JOINTS",
+    "TALOS_STANCE",
     "set_servo_gains",
     "landing_point",
     "swing_ankle_world",
@@ -60,10 +66,46 @@ __all__ = [
 ]
 
 SIDES = ("left", "right")
-#: Joint suffixes of one G1 leg, from the pelvis down.
+#: Roles of one leg's six joints: the order of :class:`LegIK`'s solutions and the controller's
+#: leg arrays (G1's order from the pelvis down).
 LEG_JOINTS = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
 #: Stance-leg joints held at their touch-down angles (the stance hip pitch drives the torso).
 STANCE_LOCKED = ("hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+#: The hinge axis (in the joint's own frame, pinocchio's joint type) each role must have.
+ROLE_AXIS = {"hip_pitch": "RY", "hip_roll": "RX", "hip_yaw": "RZ", "knee": "RY",
+             "ankle_pitch": "RY", "ankle_roll": "RX"}  # fmt: skip
+#: Hip joint orders (from the pelvis down) whose axes the torso law knows in closed form.
+HIP_ORDERS = (("hip_pitch", "hip_roll", "hip_yaw"), ("hip_yaw", "hip_roll", "hip_pitch"))
+
+
+@dataclass(frozen=True)
+class HumanoidJoints:
+    """Which joint of a robot plays which role for the controller: ``legs[side][role]`` is the
+    joint name (the URDF's, which is MuJoCo's too) of each role of :data:`LEG_JOINTS`. Every
+    other actuated joint (waist, arms, head, grippers) is held at its build angle. The foot frame
+    (where the swing IK puts the foot and the sole is attached) is the robot catalogue's
+    (:mod:`reduced_model.robots`, one source for both); :class:`LegIK` checks each role's axis
+    and finds the hip order from the robot's pinocchio model."""
+
+    legs: dict
+
+    def joint(self, side: str, role: str) -> str:
+        return self.legs[side][role]
+
+    def leg(self, side: str) -> tuple[str, ...]:
+        """The leg's joint names in :data:`LEG_JOINTS` order."""
+        return tuple(self.legs[side][j] for j in LEG_JOINTS)
+
+
+#: Unitree G1: ``{side}_{role}_joint``; hip pitch, roll, yaw from the pelvis down.
+G1_JOINTS = HumanoidJoints({s: {j: f"{s}_{j}_joint" for j in LEG_JOINTS} for s in SIDES})
+#: PAL TALOS: ``leg_{side}_{1..6}_joint`` = hip yaw (z), hip roll (x), hip pitch (y), knee (y),
+#: ankle pitch (y), ankle roll (x), checked against the URDF by :class:`LegIK`.
+TALOS_JOINTS = HumanoidJoints(
+    {s: {j: f"leg_{s}_{k}_joint" for k, j in enumerate(
+        ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"), start=1)}
+     for s in SIDES}
+)  # fmt: skip
 
 #: Build posture of G1 (rad): knees bent, sole level, arms slightly away from the body.
 G1_STANCE = {
@@ -74,6 +116,18 @@ G1_STANCE = {
     "right_shoulder_roll_joint": -0.15,
     "left_elbow_joint": 0.6,
     "right_elbow_joint": 0.6,
+}
+
+#: Build posture of TALOS (rad): knees bent (the knee's positive angle bends it, as G1's), sole
+#: level, arms slightly away from the body, elbows bent (``arm_*_4`` bends at negative angles).
+TALOS_STANCE = {
+    **{f"leg_{s}_3_joint": -0.3 for s in SIDES},
+    **{f"leg_{s}_4_joint": 0.6 for s in SIDES},
+    **{f"leg_{s}_5_joint": -0.3 for s in SIDES},
+    "arm_left_2_joint": 0.15,
+    "arm_right_2_joint": -0.15,
+    "arm_left_4_joint": -0.6,
+    "arm_right_4_joint": -0.6,
 }
 
 
@@ -160,6 +214,30 @@ def swing_foot_rotation(p, a):
     return R
 
 
+def hip_axes(order, q_pitch: float, q_roll: float, q_yaw: float):
+    """The hip roll and pitch axes' (x, y) components in the pelvis frame for the hip ``order``
+    (:data:`HIP_ORDERS`): pitch-roll-yaw (G1): pitch = y, roll = Ry(q_pitch) x; yaw-roll-pitch
+    (TALOS): roll = Rz(q_yaw) x, pitch = Rz(q_yaw) Rx(q_roll) y."""
+    if order[0] == "hip_pitch":
+        return (math.cos(q_pitch), 0.0), (0.0, 1.0)
+    cy, sy, cr = math.cos(q_yaw), math.sin(q_yaw), math.cos(q_roll)
+    return (cy, sy), (-sy * cr, cy * cr)
+
+
+def stance_hip_torques(order, need, q_pitch, q_roll, q_yaw, roll: bool) -> tuple[float, float]:
+    """Stance hip (pitch, roll) torques whose reaction on the pelvis is ``need`` (x, y; pelvis
+    axes): ``-(tau_r a_r + tau_p a_p) = need`` with the axes of :func:`hip_axes`, the axis cosine
+    floored at 0.3; without ``roll`` the roll torque is 0 (that joint is locked)."""
+    if order[0] == "hip_pitch":
+        tau_p = -need[1]
+        tau_r = -need[0] / max(math.cos(q_pitch), 0.3) if roll else 0.0
+        return tau_p, tau_r
+    cy, sy = math.cos(q_yaw), math.sin(q_yaw)
+    tau_p = -(-sy * need[0] + cy * need[1]) / max(math.cos(q_roll), 0.3)
+    tau_r = -(cy * need[0] + sy * need[1]) if roll else 0.0
+    return tau_p, tau_r
+
+
 def set_servo_gains(model: mujoco.MjModel, act: np.ndarray, kp: np.ndarray, kv: np.ndarray):
     """Run-time gains of MuJoCo position actuators ``act``: force = kp (ctrl - q) - kv qdot."""
     model.actuator_gainprm[act, 0] = kp
@@ -215,26 +293,66 @@ class LegIK:
     pinocchio model (base at the identity): ``dq = J^T (J J^T + lambda^2 I)^-1 e`` with ``e`` the
     position error and the rotation vector ``log3(R_goal R^T)`` of the ankle frame, ``J`` the
     frame's Jacobian (``LOCAL_WORLD_ALIGNED``, i.e. pelvis axes) restricted to the leg's six
-    joints. Warm-started from the previous solution, a few iterations per control step suffice."""
+    joints. Warm-started from the previous solution, a few iterations per control step suffice.
 
-    def __init__(self, robot: str, damping: float = 1e-2, iterations: int = 3):
+    ``joints``: the robot's :class:`HumanoidJoints` (default: its entry in
+    :data:`mujoco_models.humanoid_walk.ROBOTS`). Each leg is checked against the URDF: a chain of
+    six hinges from the free flyer, each role about its axis (:data:`ROLE_AXIS`), the hips in an
+    order of :data:`HIP_ORDERS` (``hip_order``); ``hip`` is the leg's first joint in the pelvis
+    frame (where the hip axes meet, or for G1 the hip pitch joint)."""
+
+    def __init__(
+        self,
+        robot: str,
+        damping: float = 1e-2,
+        iterations: int = 3,
+        joints: HumanoidJoints | None = None,
+    ):
+        if joints is None:
+            from .humanoid_walk import ROBOTS  # the per-robot map lives with the walk runner
+
+            if robot not in ROBOTS:
+                raise ValueError(f"no joint map for robot {robot!r}; valid: {sorted(ROBOTS)}")
+            joints = ROBOTS[robot].joints
+        self.joints = joints
         r = load_robot(robot)
         self.model = r.model
         self.data = self.model.createData()
         self.damping, self.iterations = damping, iterations
         self.q = pin.neutral(self.model)
         self.frame = {s: r.frame_id(f) for s, f in zip(SIDES, r.foot_frames, strict=True)}
-        self.iq, self.iv, self.lo, self.hi = {}, {}, {}, {}
+        self.iq, self.iv, self.lo, self.hi, self.hip, self.hip_order = {}, {}, {}, {}, {}, {}
         for s in SIDES:
-            js = [self.model.joints[r.joint_id(f"{s}_{j}_joint")] for j in LEG_JOINTS]
+            ids = [r.joint_id(n) for n in joints.leg(s)]
+            self._check_leg(robot, s, ids)
+            js = [self.model.joints[i] for i in ids]
             self.iq[s] = np.array([j.idx_q for j in js])
             self.iv[s] = np.array([j.idx_v for j in js])
             self.lo[s] = self.model.lowerPositionLimit[self.iq[s]]
             self.hi[s] = self.model.upperPositionLimit[self.iq[s]]
-        self.hip = {
-            s: self.model.jointPlacements[r.joint_id(f"{s}_hip_pitch_joint")].translation.copy()
-            for s in SIDES
-        }
+            first = min(ids)  # pinocchio numbers joints depth-first: the leg's root
+            self.hip[s] = self.model.jointPlacements[first].translation.copy()
+            self.hip_order[s] = tuple(j for _, j in sorted(zip(ids, LEG_JOINTS, strict=True)))[:3]
+
+    def _check_leg(self, robot: str, side: str, ids: list[int]) -> None:
+        m = self.model
+        chain = sorted(ids)
+        names = [m.names[i] for i in chain]
+        if m.parents[chain[0]] != 1 or any(
+            m.parents[b] != a for a, b in zip(chain, chain[1:], strict=False)
+        ):
+            raise ValueError(
+                f"robot {robot!r}: {side} leg joints {names} are not a chain from the base"
+            )
+        for i, role in zip(ids, LEG_JOINTS, strict=True):
+            t = m.joints[i].shortname().removeprefix("JointModel")
+            if t != ROLE_AXIS[role]:
+                raise ValueError(
+                    f"robot {robot!r}: joint {m.names[i]!r} ({role}) is {t}, expected {ROLE_AXIS[role]}"
+                )
+        hips = tuple(LEG_JOINTS[ids.index(i)] for i in chain[:3])
+        if hips not in HIP_ORDERS:
+            raise ValueError(f"robot {robot!r}: hip order {hips}; supported: {HIP_ORDERS}")
 
     def set_leg(self, side: str, q_leg) -> None:
         self.q[self.iq[side]] = q_leg
@@ -287,9 +405,9 @@ class HumanoidGaitController:
                 "the controller needs a position servo on every joint "
                 f"(build_humanoid(..., joints='position')), got actuators {names}"
             )
-        self.act = {
-            n.removeprefix("position_").removesuffix("_joint"): i for i, n in enumerate(names)
-        }
+        act = {n.removeprefix("position_"): i for i, n in enumerate(names)}
+        #: side -> role (:data:`LEG_JOINTS`) -> actuator index
+        self.idx = {s: {j: act[ik.joints.joint(s, j)] for j in LEG_JOINTS} for s in SIDES}
         jid = [int(m.actuator_trnid[i, 0]) for i in range(m.nu)]
         self.qadr = np.array([m.jnt_qposadr[j] for j in jid])
         self.vadr = np.array([m.jnt_dofadr[j] for j in jid])
@@ -303,8 +421,14 @@ class HumanoidGaitController:
         self.foot_body = {s: sim.body_id(sim.foot_bodies[s]) for s in SIDES}
         self.z_com0 = float(d0.subtree_com[self.base][2])
         self.h_ankle = float(d0.xpos[self.foot_body["left"]][2])
-        self.leg = {s: np.array([self.act[f"{s}_{j}"] for j in LEG_JOINTS]) for s in SIDES}
-        self.leg_roots = [sim.body_id(f"{s}_hip_pitch_link") for s in SIDES]
+        self.leg = {s: np.array([self.idx[s][j] for j in LEG_JOINTS]) for s in SIDES}
+        # each leg's first link (the body of its first joint, a child of the pelvis)
+        self.leg_roots = [
+            int(m.jnt_bodyid[int(m.actuator_trnid[self.idx[s][ik.hip_order[s][0]], 0])])
+            for s in SIDES
+        ]
+        if any(m.body_parentid[b] != self.base for b in self.leg_roots):
+            raise ValueError("each leg's first joint must move a child body of the pelvis")
         self.m_upper = float(
             m.body_subtreemass[self.base] - sum(m.body_subtreemass[b] for b in self.leg_roots)
         )
@@ -336,12 +460,12 @@ class HumanoidGaitController:
 
     def locked_actuators(self) -> np.ndarray:
         """Indices of the servos locking the stance leg now."""
-        return np.array([self.act[f"{self.stance}_{j}"] for j in self.locked])
+        return np.array([self.idx[self.stance][j] for j in self.locked])
 
     def _start_phase(self, data) -> None:
         p, st, sw = self.p, self.stance, _other(self.stance)
         q = (data.qpos[self.qadr] if data is not None else self.q_build).copy()
-        self.hold = {j: float(q[self.act[f"{st}_{j}"]]) for j in self.locked}
+        self.hold = {j: float(q[self.idx[st][j]]) for j in self.locked}
         self.lift = None
         self.push_off = 0.0
         w = np.full(self.m.nu, p.upper_omega)
@@ -349,11 +473,11 @@ class HumanoidGaitController:
         kp = self.J * w**2
         kv = 2.0 * self.J * w
         for j in self.locked:
-            i = self.act[f"{st}_{j}"]
+            i = self.idx[st][j]
             kp[i] = p.lock_stiffness
             kv[i] = 2.0 * math.sqrt(p.lock_stiffness * self.J[i])
         for j in ("hip_pitch", "hip_roll") if p.torso_roll else ("hip_pitch",):
-            i = self.act[f"{st}_{j}"]
+            i = self.idx[st][j]
             kp[i] = kv[i] = 0.0
         self.kp, self.kv = kp, kv
         set_servo_gains(self.m, np.arange(self.m.nu), kp, kv)
@@ -415,11 +539,11 @@ class HumanoidGaitController:
         dk = p.knee_rate * dt
         h["knee"] += max(-dk, min(dk, p.knee_nominal - h["knee"]))
         for j, v in h.items():
-            target[self.act[f"{st}_{j}"]] = v
+            target[self.idx[st][j]] = v
         if self.push_off > 0.0 or s >= p.push_off_phase:
             amp = min(max(p.push_off_angle + p.k_push_off * (p.v_des - v_fwd), 0.0), p.push_off_max)
             self.push_off = min(self.push_off + p.push_off_rate * dt, amp)
-            target[self.act[f"{st}_ankle_pitch"]] += self.push_off
+            target[self.idx[st]["ankle_pitch"]] += self.push_off
 
         # --- torso through the stance hip pitch and roll (SIMBICON) ---------------------------
         w_world = R @ data.qvel[self.free_v + 3 : self.free_v + 6]
@@ -436,16 +560,25 @@ class HumanoidGaitController:
         f = {
             j: self.kp[i] * (target[i] - q[i]) - self.kv[i] * data.qvel[self.vadr[i]]
             for j in ("hip_pitch", "hip_roll")
-            for i in [self.act[f"{sw}_{j}"]]
+            for i in [self.idx[sw][j]]
         }
-        qp_sw = q[self.act[f"{sw}_hip_pitch"]]
-        t_sw = -np.array([f["hip_roll"] * math.cos(qp_sw), f["hip_pitch"], 0.0])
+        x_sw = self.idx[sw]
+        a_r, a_p = hip_axes(
+            self.ik.hip_order[sw], q[x_sw["hip_pitch"]], q[x_sw["hip_roll"]], q[x_sw["hip_yaw"]]
+        )
+        t_sw = -np.array([
+            f["hip_roll"] * a_r[0] + f["hip_pitch"] * a_p[0],
+            f["hip_roll"] * a_r[1] + f["hip_pitch"] * a_p[1],
+            0.0,
+        ])  # fmt: skip
         t_sw *= p.swing_hip_ff
-        # stance hip: pitch axis = pelvis y, roll axis = Ry(q_pitch) x; the pelvis gets -tau
-        i_p, i_r = self.act[f"{st}_hip_pitch"], self.act[f"{st}_hip_roll"]
+        # stance hip (axes of hip_axes); the pelvis gets -tau
+        x_st = self.idx[st]
+        i_p, i_r = x_st["hip_pitch"], x_st["hip_roll"]
         need = tau_b - t_sw
-        tau_p = -need[1]
-        tau_r = -need[0] / max(math.cos(q[i_p]), 0.3) if p.torso_roll else 0.0
+        tau_p, tau_r = stance_hip_torques(
+            self.ik.hip_order[st], need, q[i_p], q[i_r], q[x_st["hip_yaw"]], p.torso_roll
+        )
         lim = p.torque_limit
         tau_p, tau_r = min(max(tau_p, -lim), lim), min(max(tau_r, -lim), lim)
         data.qfrc_applied[:] = 0.0

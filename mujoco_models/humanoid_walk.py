@@ -1,18 +1,18 @@
-"""Walking a humanoid (Unitree G1) in MuJoCo on its ellipsoidal soles: :func:`walk_humanoid` runs
+"""Walking a humanoid (Unitree G1, PAL TALOS) in MuJoCo on its ellipsoidal soles: :func:`walk_humanoid` runs
 :class:`mujoco_models.humanoid_gait.HumanoidGaitController` and returns a :class:`HumanoidWalkRun`
 with one row per step (heel strike to heel strike).
 
-Model: :func:`mujoco_models.humanoid.build_humanoid` at the controller's build posture
-(:data:`~mujoco_models.humanoid_gait.G1_STANCE`), position servos on every joint (gains set at run
-time by the controller), rotor inertia ``armature`` on every joint, contact profile ``no_spin``
+Model: :func:`mujoco_models.humanoid.build_humanoid` at the robot's build posture (:data:`ROBOTS`;
+G1: :data:`~mujoco_models.humanoid_gait.G1_STANCE`), position servos on every joint (gains set at
+run time by the controller), rotor inertia ``armature`` on every joint, contact profile ``no_spin``
 (torsional friction: a sole does not spin about the floor normal) at ``implicitfast``, 1 ms.
 
 Start: standing on both soles, the base given a sideways velocity towards the first stance foot and
 a forward velocity (``start_v_lat``, ``start_v_fwd``): the first swing foot unloads as the body
 rocks onto the stance sole. A deterministic start; nothing else is random.
 
-Measured (default parameters, 60 steps, steps 3-60): speed 0.343 m/s, step length 0.138 m, step
-width 0.292 m, period 0.402 s (sd 0.003 s; strikes are resolved to the 1 ms timestep), heading
+Measured for G1 (default parameters, 60 steps, steps 3-60): speed 0.343 m/s, step length 0.138 m,
+step width 0.292 m, period 0.402 s (sd 0.003 s; strikes are resolved to the 1 ms timestep), heading
 drift under 0.01 deg per step, stance-lock servo torque 12.7 N m RMS (ankle pitch 19, knee 12, hip
 yaw 11, ankle roll 3), stance-hip torso torques 18 N m (pitch) and 37 N m (roll) RMS. ~0.35 s of
 wall time per simulated second on a loaded 2-core machine. It walks 40 steps also with: step
@@ -21,6 +21,13 @@ v_des 0.3 / 0.6 m/s, k_speed 0.1 / 0.3, no push-off, first stance left, a slow s
 sideways, 0 forward), heading 0.2 rad, armature 0.01, timestep 0.5 ms. It falls with: a fast
 start (0.35 / 0.4 m/s), the stance hip roll locked (``torso_roll=False``, 3 steps), no swing-hip
 feed-forward at the stance hip (``swing_hip_ff=0``, 6 steps), the lateral gain reversed.
+
+TALOS walks with the same controller through its :class:`WalkingRobot` entry (joint map, build
+posture :data:`~mujoco_models.humanoid_gait.TALOS_STANCE`, :data:`TALOS_PARAMS`). Measured (60
+steps, steps 3-60): speed 0.413 m/s, step length 0.187 m, width 0.318 m, period 0.452 s (sd
+0.9 ms), heading drift -1.7 deg over the run, stance-lock torque 40.9 N m RMS, stance-hip torso
+torques 44 (pitch) and 64 N m (roll) RMS. With G1's knee drift rate (0.05 rad/s) it falls after 18
+steps: the stance knee stays near straight and the swing leg cannot reach its landing point.
 
 Falls stop the run with ``stop = "fall:<why>"`` (pelvis low, trunk tilted, no heel strike for
 ``max_step_s``, non-finite state, MuJoCo warning) and its time; they are never hidden.
@@ -37,10 +44,14 @@ import pandas as pd
 
 from .humanoid import build_humanoid
 from .humanoid_gait import (
+    G1_JOINTS,
     G1_STANCE,
     SIDES,
+    TALOS_JOINTS,
+    TALOS_STANCE,
     HumanoidGaitController,
     HumanoidGaitParams,
+    HumanoidJoints,
     LegIK,
 )
 from .joints import JointDrive
@@ -51,6 +62,8 @@ __all__ = [
     "HumanoidWalkRun",
     "HumanoidStrike",
     "ROBOTS",
+    "WalkingRobot",
+    "TALOS_PARAMS",
     "build_walking_humanoid",
     "POST_IMPACT_S",
 ]
@@ -88,8 +101,32 @@ class HumanoidStrike:
     trail: np.ndarray | None = None
 
 
-#: Robots this module can walk, with their build posture.
-ROBOTS = {"g1": G1_STANCE}
+@dataclass(frozen=True)
+class WalkingRobot:
+    """What the controller needs to know about one robot: its joint map (which joint is which
+    leg role; everything else is held), its build posture (joint name -> rad, others 0), its
+    default gait parameters and start velocities (m/s, module docstring)."""
+
+    joints: HumanoidJoints
+    stance: dict
+    params: HumanoidGaitParams = field(default_factory=HumanoidGaitParams)
+    start_v_lat: float = 0.25
+    start_v_fwd: float = 0.2
+
+
+#: TALOS (90.3 kg against G1's 33.3 kg): stiffnesses, torso gains and the torque clamp x2.7 (the
+#: mass ratio), lengths and times scaled to its legs (hip to sole 0.81 m, hips 0.17 m apart).
+TALOS_PARAMS = HumanoidGaitParams(
+    swing_time_s=0.42, clearance_m=0.05, step_half_width_m=0.08, min_width_m=0.2,
+    step_ahead_max_m=0.27, knee_nominal=0.6, knee_rate=0.3, lock_stiffness=13500.0,
+    torso_kp=1600.0, torso_kd=80.0, torque_limit=540.0,
+)  # fmt: skip
+
+#: Robots this module can walk.
+ROBOTS = {
+    "g1": WalkingRobot(G1_JOINTS, G1_STANCE),
+    "talos": WalkingRobot(TALOS_JOINTS, TALOS_STANCE, TALOS_PARAMS),
+}
 
 
 @dataclass
@@ -163,7 +200,7 @@ def build_walking_humanoid(
     prof = get_profile("no_spin", timestep=timestep, integrator="implicitfast")
     return build_humanoid(
         robot,
-        q=ROBOTS[robot],
+        q=ROBOTS[robot].stance,
         joints="position",
         profile=prof,
         soles=True,
@@ -182,8 +219,8 @@ def walk_humanoid(
     params: HumanoidGaitParams | None = None,
     *,
     first_stance: str = "right",
-    start_v_lat: float = 0.25,
-    start_v_fwd: float = 0.2,
+    start_v_lat: float | None = None,
+    start_v_fwd: float | None = None,
     max_step_s: float = 1.5,
     armature: float = 0.03,
     timestep: float = 1e-3,
@@ -207,23 +244,29 @@ def walk_humanoid(
         With ``record_every`` = k > 0, ``run.trace`` samples the state every k MuJoCo steps; with
         ``frames_every`` = k > 0, ``run.frames`` holds ``(t, qpos, com)`` every k steps (for
         rendering). ``run.strike_states``: one :class:`HumanoidStrike` per heel strike.
+        ``params``, ``start_v_lat``, ``start_v_fwd`` default to the robot's (:data:`ROBOTS`).
     Raises:
         ValueError: unknown robot, non-positive ``steps``, bad ``first_stance``.
     """
     import time
 
+    if robot not in ROBOTS:
+        raise ValueError(f"no walking controller for robot {robot!r}; valid: {sorted(ROBOTS)}")
     if steps < 1:
         raise ValueError(f"steps must be a positive number of heel strikes, got {steps}")
     if first_stance not in SIDES:
         raise ValueError(f"first_stance must be one of {SIDES}, got {first_stance!r}")
-    params = params or HumanoidGaitParams()
+    spec = ROBOTS[robot]
+    params = params or spec.params
+    start_v_lat = spec.start_v_lat if start_v_lat is None else start_v_lat
+    start_v_fwd = spec.start_v_fwd if start_v_fwd is None else start_v_fwd
     wall0 = time.perf_counter()
     if sim is not None and sole is not None:
         raise ValueError("give either sim or sole, not both (the sole is part of the model)")
     sim = sim or build_walking_humanoid(robot, armature=armature, timestep=timestep, sole=sole)
     m = sim.model
     d = sim.make_data()
-    ik = LegIK(robot)
+    ik = LegIK(robot, joints=spec.joints)
     ctl = HumanoidGaitController(sim, params, first_stance, ik)
     va = sim.free_dof_adr
     sgn = -1.0 if first_stance == "right" else 1.0

@@ -13,8 +13,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mujoco_models.humanoid_gait import LEG_JOINTS, SIDES, HumanoidGaitParams, LegIK
-from mujoco_models.humanoid_walk import build_walking_humanoid, walk_humanoid
+from mujoco_models.humanoid_gait import (
+    SIDES,
+    TALOS_JOINTS,
+    HumanoidGaitParams,
+    HumanoidJoints,
+    LegIK,
+)
+from mujoco_models.humanoid_walk import ROBOTS, build_walking_humanoid, walk_humanoid
 
 STEPS = 6
 
@@ -69,22 +75,37 @@ def test_wrong_lateral_placement_falls(g1_sim):
     assert len(r.steps) < STEPS
 
 
+@pytest.fixture(scope="module")
+def talos_sim():
+    return build_walking_humanoid("talos")
+
+
+#: IK goals (pelvis frame, m): below each robot's hip, a little ahead and outside.
+IK_GOALS = {"g1": (0.08, 0.13, -0.58), "talos": (0.08, 0.11, -0.95)}
+
+
+@pytest.mark.parametrize("robot", sorted(IK_GOALS))
 @pytest.mark.parametrize("side", SIDES)
-def test_leg_ik_against_mujoco_kinematics(g1_sim, side):
+def test_leg_ik_against_mujoco_kinematics(g1_sim, talos_sim, robot, side):
     """Pinocchio's IK solution, put into MuJoCo's model, places MuJoCo's ankle body at the goal
-    (pelvis frame): an independent forward kinematics (the URDF read by MuJoCo)."""
-    ik = LegIK("g1", iterations=50)
+    (pelvis frame): an independent forward kinematics (the URDF read by MuJoCo), through each
+    robot's joint map (TALOS: its joints in another order than the roles)."""
+    sim = {"g1": g1_sim, "talos": talos_sim}[robot]
+    ik = LegIK(robot, iterations=50)
     sgn = 1.0 if side == "left" else -1.0
-    p_goal = np.array([0.08, sgn * 0.13, -0.58])
+    gx, gy, gz = IK_GOALS[robot]
+    p_goal = np.array([gx, sgn * gy, gz])
     c, s_ = math.cos(0.1), math.sin(0.1)
     R_goal = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
-    q_leg = ik.solve(side, p_goal, R_goal, q_leg=np.array([-0.2, 0, 0, 0.4, -0.2, 0]))
-    m = g1_sim.model
+    names = ROBOTS[robot].joints.leg(side)
+    q0 = np.array([ROBOTS[robot].stance.get(n, 0.0) for n in names])
+    q_leg = ik.solve(side, p_goal, R_goal, q_leg=q0)
+    m = sim.model
     d = mujoco.MjData(m)
-    for j, v in zip(LEG_JOINTS, q_leg, strict=True):
-        d.qpos[m.jnt_qposadr[m.joint(f"{side}_{j}_joint").id]] = v
+    for n, v in zip(names, q_leg, strict=True):
+        d.qpos[m.jnt_qposadr[m.joint(n).id]] = v
     mujoco.mj_kinematics(m, d)
-    b, f = g1_sim.base_id, g1_sim.body_id(g1_sim.foot_bodies[side])
+    b, f = sim.base_id, sim.body_id(sim.foot_bodies[side])
     R_b = d.xmat[b].reshape(3, 3)
     p = R_b.T @ (d.xpos[f] - d.xpos[b])
     R = R_b.T @ d.xmat[f].reshape(3, 3)
@@ -95,11 +116,44 @@ def test_leg_ik_against_mujoco_kinematics(g1_sim, side):
 
 def test_bad_inputs_raise():
     with pytest.raises(ValueError, match="valid"):
-        walk_humanoid("talos", steps=2)
+        walk_humanoid("atlas", steps=2)
     with pytest.raises(ValueError, match="steps"):
         walk_humanoid("g1", steps=0)
     with pytest.raises(ValueError, match="unknown gait parameter"):
         HumanoidGaitParams().replace(speed=1.0)
+
+
+def test_joint_map_is_checked_against_the_urdf():
+    """A joint map with two roles swapped (TALOS's hip roll given as its hip pitch) is refused:
+    the roles' axes are read from the URDF by pinocchio."""
+    legs = {s: dict(TALOS_JOINTS.legs[s]) for s in SIDES}
+    legs["left"]["hip_pitch"], legs["left"]["hip_roll"] = (
+        legs["left"]["hip_roll"], legs["left"]["hip_pitch"],
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="expected RY"):
+        LegIK("talos", joints=HumanoidJoints(legs))
+
+
+TALOS_STEPS = 8
+
+
+def test_talos_walks_with_the_same_controller(talos_sim):
+    """TALOS (90 kg) on the same controller through its joint map: it walks, alternating feet,
+    in bands around its 60-step run (steps 3-60: speed 0.413 m/s, step length 0.187 m, width
+    0.318 m, period 0.452 s; ``mujoco_models.humanoid_walk`` docstring), the stance lock holding."""
+    r = walk_humanoid("talos", steps=TALOS_STEPS, sim=talos_sim)
+    assert r.stop == "completed" and len(r.steps) == TALOS_STEPS, r.stop
+    feet = list(r.steps["stance_foot"])
+    assert all(a != b for a, b in zip(feet, feet[1:], strict=False)), feet
+    s = r.summary(skip=2)
+    assert 0.33 <= s["speed_m_s"] <= 0.50, s
+    assert 0.15 <= s["step_length_m"] <= 0.23, s
+    assert 0.28 <= s["step_width_m"] <= 0.36, s
+    assert 0.42 <= s["period_s"] <= 0.49, s
+    # (step 3 still carries the start: 0.039 rad)
+    assert r.steps["max_lock_error_rad"].iloc[3:].max() < 0.02
+    # the lock carries TALOS's weight: more effort than G1's 12.7 N m RMS
+    assert 20.0 < s["stance_effort_rms_Nm"] < 80.0, s
 
 
 def test_testbed_walk_robot_g1_writes_its_step_table(tmp_path, capsys):

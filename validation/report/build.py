@@ -127,17 +127,19 @@ def _cases(run: _Runner, fig_dir: Path) -> list[Section]:
 
 
 def _add_video(run: _Runner, fig_dir: Path) -> None:
-    """Film the walk (:mod:`.video`) into the walking section, when that section ran."""
-    from .video import walking_video
+    """Film the walks (:mod:`.video`) into the walking and G1 sections, when those sections ran."""
+    from .video import g1_walking_video, walking_video
 
-    walking = next((s for s in run.out if s.key == "walking"), None)
-    if walking is None:
-        return
-    t0 = time.perf_counter()
-    walking.videos.append(walking_video(fig_dir))
-    run.say(
-        f"[{time.perf_counter() - run.t_all:6.1f} s] walking video in {time.perf_counter() - t0:.1f} s"
-    )
+    for key, film in (("walking", walking_video), ("g1_walking", g1_walking_video)):
+        sec = next((s for s in run.out if s.key == key), None)
+        if sec is None:
+            continue
+        t0 = time.perf_counter()
+        sec.videos.append(film(fig_dir))
+        run.say(
+            f"[{time.perf_counter() - run.t_all:6.1f} s] {key} video in "
+            f"{time.perf_counter() - t0:.1f} s"
+        )
 
 
 def section_keys() -> list[str]:

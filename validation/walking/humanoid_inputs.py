@@ -88,7 +88,7 @@ class HumanoidModel:
         self.shank_length = float(np.linalg.norm(ankle))
         from mujoco_models.humanoid_walk import ROBOTS
 
-        self.build = {k.removesuffix("_joint"): v for k, v in ROBOTS[robot].items()}
+        self.build = {k.removesuffix("_joint"): v for k, v in ROBOTS[robot].stance.items()}
         poses = self.segment_poses({})
         H = poses["left_foot"]
         foot = self.sole.foot("left")
