@@ -273,3 +273,16 @@ def test_g1_walk_study_points_reach_the_walk_and_its_reduced_model():
     assert fast["speed_m_s"] > slow["speed_m_s"]  # the speed command reaches the walk
     assert wide["eq27_J"] != slow["eq27_J"]  # the sole reaches the reduced model's impact
     assert wide["step_width_m"] != slow["step_width_m"]  # ... and MuJoCo's walk
+
+
+def test_testbed_walk_robot_talos_walks_and_says_its_reduced_model_is_missing(tmp_path, capsys):
+    import json
+
+    from validation.cli import main
+
+    argv = ["walk", "--robot", "talos", "--steps", "3", "--warmup", "2", "--out", str(tmp_path)]
+    assert main([*argv, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["stop"] == "completed" and out["steps"] == 5
+    assert out["reduced_model"].startswith("not built for talos")
+    assert len(pd.read_csv(tmp_path / "walk_talos_steps.csv")) == 5
