@@ -443,6 +443,16 @@ def _speed(run: _Run) -> Verdict:
         if not tgt.get("met", True):
             status = FAILS
             text += f"; misses its target ({bound}) on this grid"
+    eq = next((t for t in s.get("targets", []) if "equal accuracy" in t.get("target", "")), None)
+    if eq is not None:
+        text += (
+            f"; at equal accuracy (the work-precision curves) at least {num(eq['value'], '', 3)}x "
+            f"faster at every accuracy MuJoCo reaches on this grid (target {eq['bound']} x: "
+            + ("met" if eq.get("met") else "missed")
+            + ")"
+        )
+        if not eq.get("met", True):
+            status = HOLDS_UNDER if status == HOLDS else status
     used = [c.name for c in run.sec("bench").checks]
     bands = [_Band((c,)) for c in run.sec("bench").checks]
     if any(not b.passed for b in bands):
