@@ -114,6 +114,13 @@ def convergence_section(fig_dir: Path | None, *, progress=None) -> Section:
     sec.summary = {"rows": tab.to_dict(orient="records")}
     if fig_dir is not None:
         path = save(convergence_figure(tab), Path(fig_dir) / "convergence.png")
-        sec.figures.append(("Discrepancy vs contact time constant and time step", path))
+        sec.figures.append(
+            (
+                "Discrepancy vs MuJoCo's contact time constant and time step: look for the trail "
+                "error falling in proportion to the time constant (series A) and not with the "
+                "time step (series B)",
+                path,
+            )
+        )
     sec.wall_s = time.perf_counter() - t0
     return sec

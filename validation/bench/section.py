@@ -99,13 +99,27 @@ def bench_section(
             Path(out_dir) / "bench_time_vs_error.png",
             target_m=TARGETS["fast_endpoint_error_max_m"],
         )
-        sec.figures.append(("Wall time vs endpoint error of each method", path))
+        sec.figures.append(
+            (
+                "Wall time vs endpoint error of each method at the report's settings: lower left "
+                "is better; the fast path should sit far left and far down of every MuJoCo point",
+                path,
+            )
+        )
         if len(wp):
             from ..figures.bench import fig_work_precision
 
             path = fig_work_precision(
                 wp, Path(out_dir) / "bench_work_precision.png", points=s["grid"]["points"]
             )
-            sec.figures.append(("Work-precision diagram (log-log)", path))
+            sec.figures.append(
+                (
+                    "Work-precision diagram (log-log): each curve is one method over its step, "
+                    "tolerance or timestep; read the speedup at equal accuracy horizontally "
+                    "between the curves, and see that MuJoCo's error stops falling with its "
+                    "timestep",
+                    path,
+                )
+            )
     sec.wall_s = time.perf_counter() - t0
     return sec

@@ -111,7 +111,14 @@ def roll_section(
     if path is not None:
         title = f"{case.name}: profile {prof.name}, spin {spin}"
         save(roll_figure(errors, red, mt, stance, title), path)
-        sec.figures.append(("Contact trail, reduced vs MuJoCo, and errors over time", path))
+        sec.figures.append(
+            (
+                "Contact trail, reduced vs MuJoCo (left: the two curves should lie on each "
+                "other), and the errors over time (right, log scale: look for errors that stay "
+                "flat rather than grow)",
+                path,
+            )
+        )
     if check:
         sec.checks = case_checks(case, metrics)
     if cmp.span is not None and not cmp.span.complete:

@@ -96,6 +96,12 @@ def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     path = fig_path(fig_dir, f"{case.name}_losses.png")
     if path is not None:
         save(losses_figure(df, f"{case.name}: energy lost per drop", eq17=False), path)
-        sec.figures.append(("Energy lost per drop: measured vs Eq. 27", path))
+        sec.figures.append(
+            (
+                "Energy lost per drop, MuJoCo against Eq. 27: points on the diagonal mean the "
+                "momentum projection gets the loss; look at the spread",
+                path,
+            )
+        )
     sec.checks = case_checks(case, metrics)
     return sec

@@ -139,6 +139,13 @@ def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     if path is not None:
         panels = [("welded joints", weld), ("servo-held joints", servo)]
         save(losses_by_joints_figure(panels, f"{case.name}: energy lost per impact"), path)
-        sec.figures.append(("Energy lost per impact, welded and servo-held joints", path))
+        sec.figures.append(
+            (
+                "Energy lost per impact with welded and with servo-held joints: welded matches "
+                "Eq. 27, servo-held falls between Eq. 17 (joints free) and Eq. 27 (hypothesis 2 "
+                "holds only when locked)",
+                path,
+            )
+        )
     sec.checks = case_checks(case, metrics)
     return sec

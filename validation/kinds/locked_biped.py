@@ -156,7 +156,11 @@ def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
     if path is not None:
         save(locked_biped_figure(tw["t_s"][:n], dpos, drot, hy.table, tw), path)
         sec.figures.append(
-            ("Locked biped vs single body, and the reduced model through the strike", path)
+            (
+                "Welded biped, single body and reduced model through the strike: the first two "
+                "should coincide exactly, the reduced model up to MuJoCo's soft impact",
+                path,
+            )
         )
     sec.checks = case_checks(case, metrics)
     return sec

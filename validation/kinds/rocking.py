@@ -174,7 +174,11 @@ def run(case: ValidationCase, fig_dir=None, progress=None) -> Section:
         )
         save(fig, path)
         sec.figures.append(
-            ("Energy dissipated across impacts and roll rate, reduced vs MuJoCo", path)
+            (
+                "Energy after each impact and roll rate, reduced vs MuJoCo: look for the energy "
+                "steps matching impact by impact and the impact times drifting apart slowly",
+                path,
+            )
         )
     sec.checks = case_checks(case, metrics)
     return sec

@@ -98,9 +98,22 @@ def models_section(fig_dir: Path) -> Section:
 
 #: Captions of the design study's figures, in the report's order.
 _DESIGN_CAPTIONS = (
-    ("trails", "Fig. 4: contact trails of the sweep and the optimum"),
-    ("objective", "Distance d over the sweep, optimiser paths"),
-    ("reproduction", "Trails with the gamma, beta that put the optimum at the paper's values"),
+    (
+        "trails",
+        "Fig. 4: contact trails of the sweep (dark; red: the floor would have to pull, lift-off) "
+        "and the optimum (light blue): look for the trails bending outward and back, and the "
+        "optimum ending on the green star",
+    ),
+    (
+        "objective",
+        "Distance d over the sweep with the optimisers' paths: look for Newton reaching the "
+        "minimum in 3 steps where steepest descent zig-zags along the valley",
+    ),
+    (
+        "reproduction",
+        "Trails with the gamma, beta that put the optimum at the paper's 2r_y = 0.274 m, |w| = "
+        "1.22 rad/s: look for the same outward bend as Fig. 2 of the paper",
+    ),
 )
 
 

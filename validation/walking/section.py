@@ -106,13 +106,15 @@ def _figures(study: WalkingStudy, tabs: _Tables, out: Path, *, strip: bool, say)
             ),
         ),
         (
-            "Per-step errors of the reduced model",
+            "Per-step errors of the reduced model (input replay, a diagnostic): look at which error grows "
+            "with the step and which stays flat",
             fig_step_errors(
                 step_error_tables(study), out / "walking_steps.png", leg_share=MAIN_FRACTION
             ),
         ),
         (
-            "Fidelity study over the legs' share of the mass",
+            "Fidelity study over the legs' share of the mass: look for what the locked model misses "
+            "growing with the legs' mass (hypothesis 5)",
             fig_fidelity(
                 tabs.fid,
                 out / "walking_fidelity.png",
@@ -121,14 +123,16 @@ def _figures(study: WalkingStudy, tabs: _Tables, out: Path, *, strip: bool, say)
             ),
         ),
         (
-            "Walking direction by Eq. 29 and Eq. 30 against the measured heading",
+            "Walking direction by Eq. 29 and Eq. 30 against the measured heading: on the turn, look for "
+            "Eq. 29 lagging the heading while it changes",
             fig_headings(tabs.geo, out / "walking_headings.png"),
         ),
     ]
     if len(tabs.skill):
         figs.append(
             (
-                "Skill against the previous same-foot step, per metric and case",
+                "Skill against the previous same-foot step, per metric and case: bars above 0 are where the "
+                "model beats persistence (mostly push and speed change), below where it loses",
                 fig_skill(tabs.skill, out / "walking_skill.png"),
             )
         )
@@ -136,7 +140,8 @@ def _figures(study: WalkingStudy, tabs: _Tables, out: Path, *, strip: bool, say)
     if divs:
         figs.append(
             (
-                "Closed-loop reduced walker against MuJoCo, per step and case, with the bands",
+                "Closed-loop reduced walker against MuJoCo, per step and case, with the bands: look for the "
+                "step at which each error leaves its band (step time and trail after one step)",
                 fig_closed_loop(divs, BANDS, out / "walking_closed_loop.png"),
             )
         )
