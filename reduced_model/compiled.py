@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._kernels import dop853_tableau as _tab
+from . import dop853 as _tab
 from .body import GRAVITY, RigidBody
 from .foot import EllipsoidFoot
 from .rolling import DEFAULT_MAX_LEAN_DEG  # simulate_rolling's default, one source
@@ -50,7 +50,7 @@ _RK4 = (
     np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
 )
 _N = _tab.N_STAGES
-_RK8 = (np.ascontiguousarray(_tab.A[:_N, :_N]), np.ascontiguousarray(_tab.B))
+_RK8 = (np.ascontiguousarray(_tab.A), np.ascontiguousarray(_tab.B))
 METHODS = {"rk4": _RK4, "rk8": _RK8}
 _SPIN_K = {"free": 3, "no_spin": 2}
 #: Smallest batch spread over the cores by default: below it the thread pool's fork-join costs
@@ -217,7 +217,8 @@ def batched_rollout(
 # ----------------------------------------------------------------------------------------------
 
 _TAB = tuple(
-    np.ascontiguousarray(a, dtype=float) for a in (_tab.A, _tab.C, _tab.B, _tab.E3, _tab.E5, _tab.D)
+    np.ascontiguousarray(a, dtype=float)
+    for a in (_tab.A_EXTENDED, _tab.C_EXTENDED, _tab.B, _tab.E3, _tab.E5, _tab.D)
 )
 
 

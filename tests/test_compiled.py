@@ -57,10 +57,11 @@ def _assert_same_batch(a, b, tol=ENDPOINT_TOL):
 def test_tableau_is_scipys():
     from scipy.integrate._ivp import dop853_coefficients as ref
 
-    from reduced_model._kernels import dop853_tableau as tab
+    from reduced_model import dop853 as tab
 
-    for name in ("A", "B", "C", "E3", "E5", "D"):
-        np.testing.assert_array_equal(getattr(tab, name), getattr(ref, name), err_msg=name)
+    for name, ref_name in (("A_EXTENDED", "A"), ("B", "B"), ("C_EXTENDED", "C"), ("E3", "E3"),
+                           ("E5", "E5"), ("D", "D")):  # fmt: skip
+        np.testing.assert_array_equal(getattr(tab, name), getattr(ref, ref_name), err_msg=name)
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 ``rolling``: Theorem 1 (Eq. 36) and the contact wrench (Eq. 37) for one state, scalar code.
 ``fixed``: the batched fixed-step rollout (RK4 / DOP853 tableau) over ``numba.prange``.
 ``adaptive``: error-controlled DOP853 with dense output and event location (Brent's method).
-``dop853_tableau``: the DOP853 coefficients (a copy of SciPy's).
+The DOP853 coefficients are :mod:`reduced_model.dop853`'s (passed to the kernels as arrays).
 
 Importing this package imports neither numba nor the kernels; :func:`load` does. numba's on-disk
 cache keys a compiled function on its own source file only, so a kernel of ``fixed.py`` that
