@@ -275,14 +275,106 @@ def test_g1_walk_study_points_reach_the_walk_and_its_reduced_model():
     assert wide["step_width_m"] != slow["step_width_m"]  # ... and MuJoCo's walk
 
 
-def test_testbed_walk_robot_talos_walks_and_says_its_reduced_model_is_missing(tmp_path, capsys):
+def test_testbed_walk_robot_talos_walks_and_runs_its_reduced_model(tmp_path, capsys):
+    """``testbed walk --robot talos`` walks TALOS and runs its reduced-model comparison as G1's:
+    every metric predicted (none failed), the tables written."""
     import json
 
     from validation.cli import main
 
-    argv = ["walk", "--robot", "talos", "--steps", "3", "--warmup", "2", "--out", str(tmp_path)]
+    argv = ["walk", "--robot", "talos", "--steps", "5", "--warmup", "2", "--out", str(tmp_path)]
     assert main([*argv, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["stop"] == "completed" and out["steps"] == 5
-    assert out["reduced_model"].startswith("not built for talos")
-    assert len(pd.read_csv(tmp_path / "walk_talos_steps.csv")) == 5
+    assert out["stop"] == "completed" and out["steps"] == 7
+    assert "reduced_model" not in out, out.get("reduced_model")
+    skill = {r["metric"]: r for r in out["prediction_skill"]}
+    assert {"step_time_ms", "landing_mm", "vcom_post_mm_s"} <= set(skill)
+    assert all(r["steps"] >= 3 and r["steps_failed"] == 0 for r in skill.values()), skill
+    assert all(np.isfinite(r["model"]) and r["model"] > 0 for r in skill.values()), skill
+    assert out["impact_energy_mean_J"]["mujoco_all_J"] > 0
+    assert len(pd.read_csv(tmp_path / "walk_talos_steps.csv")) == 7
+    assert len(pd.read_csv(tmp_path / "walk_talos_reduced_skill.csv")) == len(skill)
+
+
+# --- issue 16 item 3: TALOS's reduced model ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def talos_reduced_walk(talos_sim):
+    return walk_humanoid("talos", steps=REDUCED_STEPS, sim=talos_sim)
+
+
+def test_talos_locked_inertia_mass_and_com_match_mujoco(talos_reduced_walk, talos_sim):
+    """TALOS's model through its joint map (``leg_{side}_{1..6}``): Eq. 2 at the strike posture in
+    the stance sole frame has MuJoCo's mass and CoM (the strike's joint angles reach pinocchio:
+    at the build posture the CoM would be off), at every recorded strike."""
+    from validation.walking.humanoid_inputs import inputs_from_humanoid_run
+
+    inp = inputs_from_humanoid_run(talos_reduced_walk)
+    m = talos_sim.model
+    d = mujoco.MjData(m)
+    assert len(inp.strikes) >= 8
+    moved = 0.0
+    for k in sorted(inp.strikes)[2:]:
+        s = inp.strike(k)
+        body = inp.model.locked_body(s.q, f"{s.stance}_foot")
+        h = talos_reduced_walk.strike_states[k]
+        d.qpos[:], d.qvel[:] = h.qpos_pre, h.qvel_pre
+        mujoco.mj_forward(m, d)
+        assert body.mass == pytest.approx(m.body_subtreemass[talos_sim.base_id], rel=1e-9)
+        assert body.mass > 80.0  # TALOS, not G1 (33 kg)
+        com_w = s.H_w_foot[:3, :3] @ body.com + s.H_w_foot[:3, 3]
+        np.testing.assert_allclose(com_w, d.subtree_com[talos_sim.base_id], atol=1e-6)
+        build = inp.model.locked_body({}, f"{s.stance}_foot")
+        moved = max(moved, float(np.linalg.norm(build.com - body.com)))
+    assert moved > 1e-3  # the strike postures are not the build posture
+
+
+def test_talos_leg_kinematics_use_its_joint_map(talos_reduced_walk):
+    """The reduced model's legs name TALOS's joints (hip pitch ``leg_*_3``, knee ``leg_*_4``) and
+    its IK reproduces a strike's stance-foot pose from that strike's own leg angles."""
+    from validation.walking.humanoid_inputs import inputs_from_humanoid_run
+
+    inp = inputs_from_humanoid_run(talos_reduced_walk)
+    legs, model = inp.legs, inp.model
+    assert legs.pitch_joint("left") == "leg_left_3" and legs.knee_joint("right") == "leg_right_4"
+    s = inp.strike(6)
+    poses = model.segment_poses(s.q)
+    sgn = 1.0 if s.stance == "left" else -1.0
+    H = poses[f"{s.stance}_foot"]
+    p = H[:3, 3] - np.array([0.0, sgn * 0.5 * model.hip_width, 0.0])
+    a = legs.leg_angles(s.stance, p, H[:3, :3], 0.0)
+    assert set(a) == {f"leg_{s.stance}_{i}" for i in range(1, 7)}
+    H2 = model.segment_poses({**s.q, **a})[f"{s.stance}_foot"]
+    np.testing.assert_allclose(H2, H, atol=1e-5)
+
+
+def test_talos_causal_predictor_and_wrong_inertia(talos_reduced_walk):
+    """The shared causal predictor on TALOS predicts every step (step time within 40 ms of
+    MuJoCo's, not 0: no copy of the measurement), and a wrong locked inertia (x3) moves it."""
+    from validation.walking.humanoid_inputs import HumanoidModel, compare_humanoid
+
+    a = compare_humanoid(talos_reduced_walk, first=3, closed_first=4, closed_steps=2)
+    b = compare_humanoid(
+        talos_reduced_walk, first=3, closed_first=4, closed_steps=2,
+        model=HumanoidModel("talos", inertia_scale=3.0),
+    )  # fmt: skip
+    ka, kb = a["skill"].set_index("metric"), b["skill"].set_index("metric")
+    assert ka["steps_failed"].max() == 0 and ka["steps"].min() >= 6, ka
+    assert 0.5 < ka.loc["step_time_ms", "model"] < 40.0
+    assert 5.0 < ka.loc["landing_mm", "model"] < 250.0
+    moved = (kb["model"] - ka["model"]).abs() / ka["model"]
+    # TALOS (measured: landing 8 %, CoM velocity before k+1 11 %, trail 3 %, after impact 3 %):
+    # the rolling sees the inertia through the landing and the next step's velocity
+    assert moved["landing_mm"] > 0.04, moved
+    assert moved["vcom_next_mm_s"] > 0.05, moved
+    assert moved["trail_rms_mm"] > 0.01, moved
+    assert (b["energy"]["eq27_J"] - a["energy"]["eq27_J"]).abs().mean() > 0.01
+    assert len(a["geometry"]) >= 5
+
+
+def test_humanoid_model_refuses_a_robot_without_a_joint_map():
+    from validation.walking.humanoid_inputs import HumanoidModel
+
+    with pytest.raises(ValueError, match="no joint map for robot 'icub'"):
+        HumanoidModel("icub")

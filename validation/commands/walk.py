@@ -30,9 +30,8 @@ def register(sub) -> None:
         "--robot",
         choices=("biped", "g1", "talos"),
         default="biped",
-        help="the parametric biped (default; with the reduced-model comparison), Unitree G1 "
-        "(mujoco_models/humanoid_gait.py: the MuJoCo gait, its step table and its reduced model) or "
-        "TALOS (the MuJoCo gait and its step table: its reduced model is not built yet)",
+        help="the parametric biped (default), Unitree G1 or TALOS (mujoco_models/humanoid_gait.py): "
+        "the MuJoCo gait, its step table and its reduced model's predictions",
     )
     p.add_argument(
         "--steps",
@@ -366,16 +365,17 @@ def _closed_loop_summary(res) -> dict:
 
 
 def _walk_humanoid(args, out: Path) -> int:
-    """``--robot g1|talos``: the MuJoCo walk of a humanoid; its step table and gait summary (and
-    G1's reduced model)."""
+    """``--robot g1|talos``: the MuJoCo walk of a humanoid; its step table and gait summary and
+    its reduced model (:func:`validation.walking.humanoid_inputs.compare_humanoid`, the robot's
+    joint map)."""
     from mujoco_models.humanoid_walk import walk_humanoid
 
     run_ = walk_humanoid(args.robot, steps=args.warmup + args.steps)
     run_.steps.to_csv(out / f"walk_{args.robot}_steps.csv", index=False)
     summ = {"robot": args.robot, "stop": run_.stop, "t_stop_s": run_.t_stop_s, **run_.summary()}
-    if args.robot != "g1":
-        summ["reduced_model"] = f"not built for {args.robot} (humanoid_inputs maps G1's joints)"
-    elif len(run_.strike_states) > args.warmup + 2:
+    if len(run_.strike_states) <= args.warmup + 2:
+        summ["reduced_model"] = f"not run: {len(run_.strike_states)} strikes, too few after warmup"
+    else:
         from validation.walking.humanoid_inputs import compare_humanoid
 
         cmp = compare_humanoid(run_, first=args.warmup, closed_first=args.warmup, closed_steps=10)

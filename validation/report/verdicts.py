@@ -376,8 +376,15 @@ def _humanoid(run: _Run) -> Verdict:
         for m, label, unit in (("trail_rms_mm", "trail", "mm"), ("step_time_ms", "step time", "ms"),
                                ("vcom_post_mm_s", "post-impact CoM velocity", "mm/s")):  # fmt: skip
             if m in sbs:
+                talos = sbs[m].get("talos_model")
                 parts.append(
-                    f"{label} {num(sbs[m]['g1_model'], unit)} (biped {num(sbs[m]['biped_model'], unit)})"
+                    f"{label} {num(sbs[m]['g1_model'], unit)} (biped {num(sbs[m]['biped_model'], unit)}"
+                    + (
+                        f", TALOS {num(talos, unit)}"
+                        if talos is not None and talos == talos
+                        else ""
+                    )
+                    + ")"
                 )
         geo = {k: v for k, v in sbs.items() if k.startswith("Eq. 29")}
         text += (
@@ -388,7 +395,7 @@ def _humanoid(run: _Run) -> Verdict:
             "does not (G1's upper body turns about the servoed stance hip)"
         )
     st, text = _status(used, HOLDS_UNDER, text)
-    return Verdict("humanoid", "A real humanoid (Unitree G1) reduced to one rolling body", st, text,
+    return Verdict("humanoid", "Real humanoids (G1, TALOS) reduced to one rolling body", st, text,
                    walked.value, "steps", walked.bound_text("steps"), "g1_walking",
                    tuple(b.name for b in used))  # fmt: skip
 
@@ -476,7 +483,7 @@ VERDICT_ROWS: list[tuple[str, str, str, Callable[[_Run], Verdict]]] = [
     ),
     (
         "humanoid",
-        "A real humanoid (Unitree G1) reduced to one rolling body",
+        "Real humanoids (G1, TALOS) reduced to one rolling body",
         "g1_walking",
         _humanoid,
     ),

@@ -1,5 +1,7 @@
-"""G1's adapter to the reduced walking model (issue 16, item 2): its walk as a :class:`WalkInputs`,
-and the measured side of its steps in the format of :mod:`validation.walking.skill`.
+"""A humanoid's adapter to the reduced walking model (issue 16, items 2 and 3; G1 and TALOS, any
+robot of :data:`mujoco_models.humanoid_walk.ROBOTS`: every joint is named through the robot's
+joint map): its walk as a :class:`WalkInputs`, and the measured side of its steps in the format
+of :mod:`validation.walking.skill`.
 
 * :class:`HumanoidModel` (a :class:`~validation.walking.inputs.WalkerModel`): the whole robot
   locked at a strike posture (Eq. 2 over every body of its pinocchio model,
@@ -8,7 +10,7 @@ and the measured side of its steps in the format of :mod:`validation.walking.ski
   segment poses in the pelvis frame from pinocchio's forward kinematics (base at the identity).
 * :class:`HumanoidLegs` (a :class:`~validation.walking.inputs.LegKinematics`): the controller's
   damped least-squares IK (:class:`mujoco_models.humanoid_gait.LegIK`), iterated to convergence.
-* :class:`HumanoidSwingLaw`: the causal predictor's swing law with G1's laws
+* :class:`HumanoidSwingLaw`: the causal predictor's swing law with the controller's laws
   (:func:`mujoco_models.humanoid_gait.landing_point`, :func:`~mujoco_models.humanoid_gait.swing_ankle_world`,
   :func:`~mujoco_models.humanoid_gait.swing_foot_rotation`, the functions the MuJoCo controller
   calls) on the reduced state: ``omega_0 = sqrt(g / z_com)`` of the reduced CoM, the minimum width
@@ -20,7 +22,7 @@ and the measured side of its steps in the format of :mod:`validation.walking.ski
 * :func:`measured_humanoid_steps`: MuJoCo's quantities of each step in the step's frame (as
   :func:`validation.walking.skill.measured_steps` for the biped): step time, contact trail,
   landing contact, CoM velocity before the next strike and 3 ms after the impact, the stance
-  shank's (knee link's) angular velocity 3 ms after the impact.
+  shank's (the knee joint's body's) angular velocity 3 ms after the impact.
 * :func:`impact_energy_table`: hypothesis 2 in both readings against MuJoCo's kinetic and
   potential energy before and after the impact window.
 """
@@ -59,6 +61,18 @@ __all__ = [
 _SIDES = ("left", "right")
 
 
+def hip_points(model) -> dict[str, np.ndarray]:
+    """Each leg's hip in the pelvis frame, the controller's (:class:`~mujoco_models.humanoid_gait.LegIK`
+    ``hip``): the placement of the leg's first joint from the base (G1: hip pitch, TALOS: hip
+    yaw, where its three hip axes meet)."""
+    m, r = model.robot.model, model.robot
+    out = {}
+    for s in _SIDES:
+        first = min(r.joint_id(n) for n in model.joints.leg(s))  # depth-first: the leg's root
+        out[s] = m.jointPlacements[first].translation.copy()
+    return out
+
+
 class HumanoidModel:
     """:class:`~validation.walking.inputs.WalkerModel` of an example-robot-data humanoid (module
     docstring). ``q``: joint name without ``_joint`` -> rad; joints not given stay at the
@@ -67,8 +81,14 @@ class HumanoidModel:
     :class:`reduced_model.biped.RobotSole` walked on (default: the robot's)."""
 
     def __init__(self, robot: str = "g1", *, inertia_scale: float = 1.0, sole=None):
+        from mujoco_models.humanoid_walk import ROBOTS
+
+        if robot not in ROBOTS:
+            raise ValueError(f"no joint map for robot {robot!r}; valid: {sorted(ROBOTS)}")
         self.robot = load_robot(robot)
         self.name = robot
+        #: the robot's joint map (:class:`mujoco_models.humanoid_gait.HumanoidJoints`)
+        self.joints = ROBOTS[robot].joints
         self.inertia_scale = float(inertia_scale)
         m = self.robot.model
         self.foot_frame = dict(zip(_SIDES, self.robot.foot_frames, strict=True))
@@ -77,17 +97,14 @@ class HumanoidModel:
             m.names[j].removesuffix("_joint"): m.joints[j].idx_q
             for j in range(2, m.njoints)  # 0: universe, 1: free flyer
         }
-        hip = {
-            s: m.jointPlacements[self.robot.joint_id(f"{s}_hip_pitch_joint")].translation
-            for s in _SIDES
-        }
-        knee = m.jointPlacements[self.robot.joint_id("left_knee_joint")].translation
-        ankle = m.jointPlacements[self.robot.joint_id("left_ankle_pitch_joint")].translation
+        hip = hip_points(self)
+        knee = m.jointPlacements[self.robot.joint_id(self.joints.joint("left", "knee"))].translation
+        ankle = m.jointPlacements[
+            self.robot.joint_id(self.joints.joint("left", "ankle_pitch"))
+        ].translation
         self.hip_width = float(hip["left"][1] - hip["right"][1])
         self.thigh_length = float(np.linalg.norm(knee))
         self.shank_length = float(np.linalg.norm(ankle))
-        from mujoco_models.humanoid_walk import ROBOTS
-
         self.build = {k.removesuffix("_joint"): v for k, v in ROBOTS[robot].stance.items()}
         poses = self.segment_poses({})
         H = poses["left_foot"]
@@ -95,6 +112,10 @@ class HumanoidModel:
         #: the ankle's height with the sole on a level floor (the swing path's floor height)
         self.h_ankle = float(H[2, 3] - foot.lowest_height(H))
         self.leg_length = float(-H[2, 3] + self.h_ankle)
+
+    def joint(self, side: str, role: str) -> str:
+        """The name (``_joint`` dropped, as in ``q``) of leg joint ``role`` of ``side``."""
+        return self.joints.joint(side, role).removesuffix("_joint")
 
     def q_pin(self, q) -> np.ndarray:
         """Pinocchio configuration: base at the identity, joints from ``q`` (else build posture)."""
@@ -161,13 +182,13 @@ class HumanoidLegs:
     def __init__(self, model: HumanoidModel):
         self.model = model
         self.ik = HG.LegIK(model.name, iterations=50)
-        self.q0 = np.array([model.build.get(f"left_{j}", 0.0) for j in HG.LEG_JOINTS])
+        self.q0 = np.array([model.build.get(model.joint("left", j), 0.0) for j in HG.LEG_JOINTS])
 
     def pitch_joint(self, side: str) -> str:
-        return f"{side}_hip_pitch"
+        return self.model.joint(side, "hip_pitch")
 
     def knee_joint(self, side: str) -> str:
-        return f"{side}_knee"
+        return self.model.joint(side, "knee")
 
     def leg_angles(self, side: str, p_hip_ankle, R_pelvis_foot, hip_yaw: float) -> dict:
         """The IK solution (hip yaw included: the foot's orientation fixes it; ``hip_yaw`` is
@@ -176,11 +197,11 @@ class HumanoidLegs:
         sgn = 1.0 if side == "left" else -1.0
         p = np.asarray(p_hip_ankle, float) + np.array([0.0, sgn * 0.5 * self.model.hip_width, 0.0])
         a = self.ik.solve(side, p, np.asarray(R_pelvis_foot, float), q_leg=self.q0.copy())
-        return {f"{side}_{j}": float(v) for j, v in zip(HG.LEG_JOINTS, a, strict=True)}
+        return {self.model.joint(side, j): float(v) for j, v in zip(HG.LEG_JOINTS, a, strict=True)}
 
 
 class HumanoidSwingLaw(SwingLaw):
-    """G1's swing laws on the reduced state (module docstring); the signature of
+    """The controller's swing laws on the reduced state (module docstring); the signature of
     :class:`~validation.walking.causal.SwingLaw`, which ``make_law`` constructs from
     ``WalkInputs.laws``."""
 
@@ -190,11 +211,7 @@ class HumanoidSwingLaw(SwingLaw):
         self.lag_s = lag_s
         self.push_gain = push_gain
         self.h_ankle = desc.h_ankle
-        m = desc.robot.model
-        hip = {
-            s: m.jointPlacements[desc.robot.joint_id(f"{s}_hip_pitch_joint")].translation.copy()
-            for s in _SIDES
-        }
+        hip = hip_points(desc)
         self.R_bp = np.stack([s.H_bp[:3, :3] for s in starts])
         self.p_bp = np.stack([s.H_bp[:3, 3] for s in starts])
         sw = ["left" if s.sgn > 0 else "right" for s in starts]
@@ -272,7 +289,10 @@ def measured_humanoid_steps(run, indices) -> dict[int, dict]:
     """MuJoCo's quantities of steps ``indices`` (step ``k``: strike ``k`` to strike ``k+1``), in
     the step's frame ``L_k`` (origin at MuJoCo's contact at strike ``k``, x along the stance foot's
     yaw), in :func:`validation.walking.skill.measured_steps`'s format."""
+    from mujoco_models.humanoid_walk import ROBOTS
+
     sim, st = run.sim, run.strike_states
+    joints = ROBOTS[run.robot].joints
     data = mujoco.MjData(sim.model)
     b = sim.base_id
     out = {}
@@ -288,7 +308,7 @@ def measured_humanoid_steps(run, indices) -> dict[int, dict]:
         v_next = data.subtree_linvel[b].copy()
         _load(sim, data, s.qpos_post, s.qvel_post)
         v_post = data.subtree_linvel[b].copy()
-        shank = sim.body_id(f"{s.stance}_knee_link")
+        shank = int(sim.model.jnt_bodyid[sim.model.joint(joints.joint(s.stance, "knee")).id])
         v6 = np.zeros(6)
         mujoco.mj_objectVelocity(sim.model, data, mujoco.mjtObj.mjOBJ_XBODY, shank, v6, 0)
         tr = s.trail

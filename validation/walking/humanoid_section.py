@@ -1,4 +1,4 @@
-"""Report section: Unitree G1 walking in MuJoCo on its ellipsoidal soles (issue 16, part 1).
+"""Report section: Unitree G1 (and TALOS) walking in MuJoCo on ellipsoidal soles (issue 16).
 
 The walk is :func:`mujoco_models.humanoid_walk.walk_humanoid` (controller
 :mod:`mujoco_models.humanoid_gait`); this module only turns its step table into a section: the
@@ -13,7 +13,9 @@ The reduced model of G1's steps (issue 16, items 2-4;
 the whole robot locked at each heel-strike posture (Eq. 2), the sole ellipsoid as its foot, the
 shared causal predictor and closed loop with G1's own laws, baselines and skill, hypothesis 2 in
 both readings, Eq. 29-31; and the same metrics for the parametric biped (30 % legs, causal
-predictor, push-off ``none``) side by side.
+predictor, push-off ``none``) side by side. TALOS (item 3) walks :data:`TALOS_STEPS` steps with the
+same controller through its joint map and its reduced model is built the same way: a third
+column of the side-by-side table, one sentence of the text, and two-sided checks.
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ __all__ = ["g1_walking_section", "STEPS"]
 
 #: Steps walked in the report (the acceptance asks for >= 20 without falling).
 STEPS = 30
+#: TALOS's walk for its reduced model (about 5 s of the section's time).
+TALOS_STEPS = 14
 
 
 def _figure(steps, path: Path) -> Path:
@@ -101,37 +105,59 @@ def _biped_comparison() -> dict:
     }
 
 
-def side_by_side(g1: dict, biped: dict) -> pd.DataFrame:
+def side_by_side(g1: dict, biped: dict, talos: dict | None = None) -> pd.DataFrame:
     """One row per metric: model error and the previous same-foot baseline's with the skill, for
-    the biped and for G1; then the impact energy readings and Eq. 29-31."""
+    the biped, for G1 and (if given) for TALOS; then the impact energy readings and Eq. 29-31."""
+    cases = {"biped": biped, "g1": g1, **({"talos": talos} if talos is not None else {})}
+    sk = {c: d["skill"].set_index("metric") for c, d in cases.items()}
     rows = []
-    for _, a in biped["skill"].iterrows():
-        b = g1["skill"].set_index("metric").loc[a["metric"]]
-        rows.append({
-            "metric": a["metric"],
-            "biped_model": a["model"], "biped_same_foot": a["same_foot"],
-            "biped_skill": a["skill_same_foot"],
-            "g1_model": b["model"], "g1_same_foot": b["same_foot"], "g1_skill": b["skill_same_foot"],
-        })  # fmt: skip
+    for m in biped["skill"]["metric"]:
+        row = {"metric": m}
+        for c in cases:
+            b = sk[c].loc[m]
+            row |= {f"{c}_model": b["model"], f"{c}_same_foot": b["same_foot"],
+                    f"{c}_skill": b["skill_same_foot"]}  # fmt: skip
+        rows.append(row)
     for col in ("eq27_J", "all_joints_lock_J", "mujoco_all_J", "ke_not_locked_share"):
-        rows.append({"metric": f"impact {col}", "biped_model": biped["energy"][col].mean(),
-                     "g1_model": g1["energy"][col].mean()})  # fmt: skip
+        rows.append({"metric": f"impact {col}",
+                     **{f"{c}_model": d["energy"][col].mean() for c, d in cases.items()}})  # fmt: skip
     for col, name in (("err29_deg", "Eq. 29 heading error max abs (deg)"),
                       ("err30_deg", "Eq. 30 heading error max abs (deg)")):  # fmt: skip
-        rows.append({"metric": name, "biped_model": np.nanmax(np.abs(biped["geometry"][col])),
-                     "g1_model": np.nanmax(np.abs(g1["geometry"][col]))})  # fmt: skip
-    for d in (biped, g1):
+        rows.append({"metric": name, **{f"{c}_model": np.nanmax(np.abs(d["geometry"][col]))
+                                        for c, d in cases.items()}})  # fmt: skip
+    for d in cases.values():
         g = d["geometry"]
-        rows_eq31 = np.nanmean(np.abs(g["step_length_m"] - g["step_length_mj_m"]))
-        d["eq31_err_m"] = float(rows_eq31)
+        d["eq31_err_m"] = float(np.nanmean(np.abs(g["step_length_m"] - g["step_length_mj_m"])))
     rows.append(
         {
             "metric": "Eq. 31 step length error mean abs (mm)",
-            "biped_model": 1e3 * biped["eq31_err_m"],
-            "g1_model": 1e3 * g1["eq31_err_m"],
+            **{f"{c}_model": 1e3 * d["eq31_err_m"] for c, d in cases.items()},
         }
     )
     return pd.DataFrame(rows)
+
+
+def _talos_sentence(b: pd.DataFrame, talos: dict, n_steps: int) -> str:
+    """The TALOS sentence of the text, every number read from the side-by-side table ``b``."""
+    metrics = list(talos["skill"]["metric"])
+    beaten = sum(1 for m in metrics if b.loc[m, "talos_skill"] < 0)
+    closer = [m for m in metrics if b.loc[m, "talos_model"] < b.loc[m, "g1_model"]]
+    e27, eall, emj = (b.loc[f"impact {c}", "talos_model"]
+                      for c in ("eq27_J", "all_joints_lock_J", "mujoco_all_J"))  # fmt: skip
+    where = ("between the two readings" if e27 <= emj <= eall
+             else "below Eq. 27" if emj < e27 else "above the all-joints-lock reading")  # fmt: skip
+    return (
+        f" **TALOS** (90 kg, same controller through its joint map, {n_steps} steps, third column): "
+        f"step time off by {b.loc['step_time_ms', 'talos_model']:.1f} ms, landing by "
+        f"{b.loc['landing_mm', 'talos_model']:.0f} mm (G1 {b.loc['landing_mm', 'g1_model']:.0f}), "
+        f"post-impact CoM velocity by {b.loc['vcom_post_mm_s', 'talos_model']:.0f} mm/s, Eq. 29 "
+        f"within {b.loc['Eq. 29 heading error max abs (deg)', 'talos_model']:.1f} deg; the model "
+        f"is closer than G1's on {len(closer)} of {len(metrics)} step metrics"
+        + (f" ({', '.join(closer)})" if closer else "")
+        + f", persistence beats it on {beaten} of {len(metrics)}; hypothesis 2: MuJoCo's "
+        f"{emj:.2f} J per strike lies {where} (Eq. 27 {e27:.2f} J, every joint locking "
+        f"{eall:.2f} J); closed loop: {talos['closed_status']}."
+    )
 
 
 def _strip(run, path: Path, *, first: int = 12, n_frames: int = 8, w=240, h=320) -> Path:
@@ -194,8 +220,13 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
     if cmp is not None:
         say("G1: reduced model compared; biped side by side")
         biped = _biped_comparison()
-        sbs = side_by_side(cmp, biped)
-        sec.tables.append(("Reduced model, biped (30 % legs) vs G1, metric by metric "
+        t_talos = time.perf_counter()
+        talos_run = walk_humanoid("talos", steps=TALOS_STEPS)
+        talos = compare_humanoid(talos_run) if len(talos_run.strike_states) > 8 else None
+        talos_s = time.perf_counter() - t_talos
+        say(f"TALOS: {len(talos_run.steps)} steps, stop {talos_run.stop}; {talos_s:.1f} s")
+        sbs = side_by_side(cmp, biped, talos)
+        sec.tables.append(("Reduced model, biped (30 % legs) vs G1 vs TALOS, metric by metric "
                            "(causal predictor, push-off none; baseline: previous same-foot step; "
                            "skill = 1 - e_model / e_baseline)", sbs))  # fmt: skip
         sec.tables.append(("G1 causal predictor: skill per metric and baseline", cmp["skill"]))
@@ -204,6 +235,10 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
         sec.tables.append(("G1 gait geometry (Eq. 29-31) from the predicted rolling axes",
                            cmp["geometry"]))  # fmt: skip
         sec.tables.append(("G1 closed loop, per-step errors", cmp["closed_loop"]))
+        if talos is not None:
+            sec.tables.append(("TALOS causal predictor: skill per metric and baseline",
+                               talos["skill"]))  # fmt: skip
+            sec.tables.append(("TALOS impact energy per strike", talos["energy"]))
         sk = cmp["skill"].set_index("metric")
         en = cmp["energy"]
         geo = cmp["geometry"]
@@ -211,6 +246,19 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
             "skill": cmp["skill"].to_dict(orient="records"),
             "side_by_side": sbs.to_dict(orient="records"),
             "closed_loop_status": cmp["closed_status"],
+            "talos": {
+                "stop": talos_run.stop,
+                "steps": len(talos_run.steps),
+                "wall_s": talos_s,
+                **(
+                    {
+                        "skill": talos["skill"].to_dict(orient="records"),
+                        "closed_loop_status": talos["closed_status"],
+                    }
+                    if talos is not None
+                    else {}
+                ),
+            },
         }
         sec.checks += [
             # two-sided: a collapse to 0 means the prediction copies the measurement
@@ -232,7 +280,36 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
                 "g1_ke_not_locked_share", float(en["ke_not_locked_share"].mean()), 0.02, ">=", ""
             ),  # fmt: skip
             Check("g1_eq29_err_max", float(np.nanmax(np.abs(geo["err29_deg"]))), 5.0, "<=", "deg"),
+            # TALOS: it walks, and its comparison neither fails nor collapses onto the measurement
+            Check(
+                "talos_steps_walked",
+                0.0 if talos_run.fell else float(len(talos_run.steps)),
+                10.0,
+                ">=",
+                "steps",
+            ),  # fmt: skip
         ]
+        if talos is not None:
+            tk = talos["skill"].set_index("metric")
+            sec.checks += [
+                Check(
+                    "talos_causal_failed_steps", float(tk["steps_failed"].max()), 0.0, "<=", "steps"
+                ),  # fmt: skip
+                Check("talos_causal_steps", float(tk["steps"].min()), 6.0, ">=", "steps"),
+                Check("talos_step_time_err", tk.loc["step_time_ms", "model"], 0.5, ">=", "ms"),
+                Check(
+                    "talos_step_time_err_upper", tk.loc["step_time_ms", "model"], 40.0, "<=", "ms"
+                ),  # fmt: skip
+                Check("talos_landing_err", tk.loc["landing_mm", "model"], 5.0, ">=", "mm"),
+                Check("talos_landing_err_upper", tk.loc["landing_mm", "model"], 250.0, "<=", "mm"),
+                Check(
+                    "talos_eq29_err_max",
+                    float(np.nanmax(np.abs(talos["geometry"]["err29_deg"]))),
+                    5.0,
+                    "<=",
+                    "deg",
+                ),  # fmt: skip
+            ]
         if fig_dir is not None and run.frames and 14 in run.strike_states:
             sec.figures.append(("G1 walking in MuJoCo: two steps from heel strike 12 (side view)",
                                 _strip(run, Path(fig_dir) / "g1_walking_strip.png")))  # fmt: skip
@@ -259,7 +336,7 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
         b = sbs.set_index("metric")
         sec.text += (
             " **Reduced model of G1** (whole robot locked at each strike posture by Eq. 2, the sole "
-            "ellipsoid, the shared causal predictor with G1's laws; table 'biped vs G1'). Where it "
+            "ellipsoid, the shared causal predictor with G1's laws; table 'biped vs G1 vs TALOS'). Where it "
             f"holds: the gait geometry, i.e. the walking direction (Eq. 29 within "
             f"{b.loc['Eq. 29 heading error max abs (deg)', 'g1_model']:.1f} deg) and the step "
             f"length from Eq. 31 ({b.loc['Eq. 31 step length error mean abs (mm)', 'g1_model']:.1f}"
@@ -280,5 +357,10 @@ def g1_walking_section(fig_dir: Path | None, *, steps: int = STEPS, progress=Non
             "two readings (the biped's is near the second). Closed loop: "
             f"{cmp['closed_status']}, its errors grow from the first step (table)."
         )
+        if talos is not None:
+            sec.text += _talos_sentence(b, talos, len(talos_run.steps))
+        else:
+            sec.text += (f" TALOS: {len(talos_run.steps)} steps ({talos_run.stop}), too few "
+                         "strikes for its reduced model.")  # fmt: skip
     sec.wall_s = time.perf_counter() - t0
     return sec
