@@ -182,8 +182,7 @@ def test_column_headers():
 
 def test_readme_block_matches_committed_report():
     vj = REPO_ROOT / "reports" / "verdicts.json"
-    if not vj.exists():
-        pytest.skip("the committed report predates verdicts.json: run make report")
+    assert vj.exists(), "reports/verdicts.json is committed with the report (make report writes it)"
     block = current_block((REPO_ROOT / "README.md").read_text())
     assert block is not None, f"README.md lacks {BEGIN} ... {END}"
     assert block == render_block(json.loads(vj.read_text())), "run make report"

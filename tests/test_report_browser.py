@@ -19,8 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a test extra")
+from playwright import sync_api  # a test extra, installed by `make test`
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [
@@ -154,8 +153,7 @@ def check_report(browser, base: str, root: Path, shot: Path) -> dict:
 
 
 def test_committed_report_in_browser(browser, serve, tmp_path):
-    if not (REPORTS / "index.html").exists():
-        pytest.skip("no committed report")
+    assert (REPORTS / "index.html").exists(), "the report is committed (make report writes it)"
     t0 = time.perf_counter()
     shot = tmp_path / "screenshot_first_screen.png"
     res = check_report(browser, serve(REPORTS), REPORTS, shot)
