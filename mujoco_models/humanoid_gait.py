@@ -4,6 +4,8 @@ The same structure as the parametric walker's (:mod:`mujoco_models.gait_controll
 ``docs/walking.md``), built on the robot's own pinocchio model:
 
 Robot-agnostic where it names joints: a :class:`HumanoidJoints` map gives each leg joint's role.
+One module (~600 lines) because it is one controller: its phase machine, the laws it shares with
+the reduced walker and the leg IK they need.
 
 * **Phases.** Single stance on one foot; the swing foot's first floor contact after
   ``min_swing_s`` is the heel strike: stance and swing swap at that instant.

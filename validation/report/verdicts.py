@@ -11,6 +11,9 @@ its numbers from the sections' summaries, tables and checks, and its status from
 - ``"not run"``: a section the row needs is not in this run (``testbed report --only``) or lacks
   the check the row reads.
 
+One module (~500 lines) because it is one table: a small function per row and the helpers they
+share, read together against the paper's list of claims.
+
 The rows feed the report's first screen (:mod:`.html`), ``summary.md`` and ``verdicts.json``, and
 from there the README's results block (:mod:`.readme`).
 """
