@@ -122,19 +122,32 @@ class SwingLaw:
         l1, l2, k = desc.thigh_length, desc.shank_length, params.knee_nominal
         self.L_land = math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(k))
         self.reach = l1 + l2 - 1e-6
+        self._stack_starts(
+            starts, np.stack([s.hip for s in starts]), np.stack([s.lift for s in starts])
+        )
+
+    def _stack_starts(self, starts: list[_Start], hip: np.ndarray, lift: np.ndarray) -> None:
+        """The steps' start data as batch arrays (``hip``, ``lift``: the law's own swing-hip and
+        swing-ankle conventions, one row per step)."""
         self.R_bp = np.stack([s.H_bp[:3, :3] for s in starts])
         self.p_bp = np.stack([s.H_bp[:3, 3] for s in starts])
-        self.hip = np.stack([s.hip for s in starts])
+        self.hip = hip
         self.sgn = np.array([s.sgn for s in starts])
-        self.lift = np.stack([s.lift for s in starts])
+        self.lift = lift
         self.c_sole = np.stack([s.c_sole for s in starts])
         self.R_sole = np.stack([s.R_sole for s in starts])
         self.com = np.stack([s.task.body.com for s in starts])
         self.t0 = np.array([s.task.t0 for s in starts])
 
+    def _commands(self, tau, idx):
+        """The heading and speed commands at the steps' times (the laws' schedules)."""
+        t = self.t0[idx] + tau
+        return GL.heading_at(self.p, t), GL.v_des_at(self.p, t)
+
     def _state(self, tau, y, idx):
         """Body and pelvis pose, swing hip, CoM position and velocity (world) of the reduced
-        states ``y`` of steps ``idx``; the CoM velocity from rolling without slip."""
+        states ``y`` of steps ``idx``, the CoM velocity from rolling without slip; then the
+        commands (:meth:`_commands`)."""
         R = B.quat_to_matrix(y[:, :4])
         pos = y[:, 4:7]
         R_pel = B.matmul(R, self.R_bp[idx])
@@ -147,8 +160,7 @@ class SwingLaw:
         r0 = np.zeros((len(idx), 3))
         r0[:, :2] = y[:, 7:9]
         vcom = B.cross(w, com - r0)
-        t = self.t0[idx] + tau
-        return R, pos, R_pel, hip, com, vcom, GL.heading_at(self.p, t), GL.v_des_at(self.p, t)
+        return (R, pos, R_pel, hip, com, vcom, *self._commands(tau, idx))
 
     def swing_pose(self, tau, y, idx):
         """The commanded swing foot in the world: body rotation and position, pelvis rotation,

@@ -212,42 +212,18 @@ class HumanoidSwingLaw(SwingLaw):
         self.push_gain = push_gain
         self.h_ankle = desc.h_ankle
         hip = hip_points(desc)
-        self.R_bp = np.stack([s.H_bp[:3, :3] for s in starts])
-        self.p_bp = np.stack([s.H_bp[:3, 3] for s in starts])
         sw = ["left" if s.sgn > 0 else "right" for s in starts]
-        self.hip = np.stack([hip[w] for w in sw])
-        self.sgn = np.array([s.sgn for s in starts])
         # the start's lift is from (0, +-w/2, 0); the controller's is from the hip joint
-        self.lift = np.stack([s.lift + s.hip - hip[w] for s, w in zip(starts, sw, strict=True)])
-        self.c_sole = np.stack([s.c_sole for s in starts])
-        self.R_sole = np.stack([s.R_sole for s in starts])
-        self.com = np.stack([s.task.body.com for s in starts])
-        self.t0 = np.array([s.task.t0 for s in starts])
-
-    def _state(self, tau, y, idx):
-        R = B.quat_to_matrix(y[:, :4])
-        pos = y[:, 4:7]
-        R_pel = B.matmul(R, self.R_bp[idx])
-        p_pel = pos + B.matvec(R, self.p_bp[idx])
-        hip = p_pel + B.matvec(R_pel, self.hip[idx])
-        com = pos + B.matvec(R, self.com[idx])
-        k = y.shape[1] - 9
-        w = np.zeros((len(idx), 3))
-        w[:, :k] = y[:, 9:]
-        r0 = np.zeros((len(idx), 3))
-        r0[:, :2] = y[:, 7:9]
-        vcom = B.cross(w, com - r0)
-        n = len(idx)
-        return (
-            R,
-            pos,
-            R_pel,
-            hip,
-            com,
-            vcom,
-            np.full(n, self.p.heading_rad),
-            np.full(n, self.p.v_des),
+        self._stack_starts(
+            starts,
+            np.stack([hip[w] for w in sw]),
+            np.stack([s.lift + s.hip - hip[w] for s, w in zip(starts, sw, strict=True)]),
         )
+
+    def _commands(self, tau, idx):
+        """The humanoid controller's commands are constant: heading and speed of its params."""
+        n = len(idx)
+        return np.full(n, self.p.heading_rad), np.full(n, self.p.v_des)
 
     def swing_pose(self, tau, y, idx):
         R, pos, R_pel, hip, com, vcom, heading, v_des = self._state(tau, y, idx)
