@@ -55,3 +55,53 @@ def test_window_sentence_reads_each_declared_window_of_the_table():
     )
     assert "+0.99" not in text
     assert window_text(None, PRED) == "" and window_text(pd.DataFrame(rows[:1]), PRED) == ""
+
+
+def _attribution(own: float, **parts: float) -> pd.DataFrame:
+    names = {
+        "momentum": "closed loop, momentum from MuJoCo",
+        "stance": "closed loop, new stance leg from MuJoCo",
+        "swing": "closed loop, new swing leg from MuJoCo",
+    }
+    rows = [{"state at strike k+1": "closed loop", "step_time_err_ms": own}]
+    rows += [{"state at strike k+1": names[k], "step_time_err_ms": v} for k, v in parts.items()]
+    return pd.DataFrame(rows)
+
+
+def test_attribution_sentence_names_the_part_that_removes_the_error():
+    from validation.report.sections.walking_text import attribution_text
+
+    text = attribution_text(_attribution(-50.0, momentum=-55.0, stance=-4.0, swing=-50.0), 3)
+    assert "closed loop's own state gives -50.0 ms" in text
+    assert "the massless, perfectly tracked swing foot" in text and "removes 92%" in text
+    # the momentum removing it instead moves the sentence to the momentum
+    text = attribution_text(_attribution(-50.0, momentum=-2.0, stance=-45.0, swing=-50.0), 3)
+    assert "the locked body's momentum carried through Eq. 27" in text
+    assert "massless" not in text.split("The assumption")[-1]
+    # no part removing half of the error says so
+    text = attribution_text(_attribution(-50.0, momentum=-40.0, stance=-30.0), 3)
+    assert "No single part removes half of the error" in text
+    assert attribution_text(pd.DataFrame(), 3) == ""
+
+
+def test_losing_margin_and_closed_loop_wins_read_the_skill_table():
+    from validation.report.sections.walking_text import closed_loop_wins_text, losing_margin_text
+
+    rows = [
+        {"case": "steady", "predictor": PRED, "metric": "landing_mm", "model": 52.0,
+         "same_foot": 1.0, "skill_same_foot": -51.0},
+        {"case": "push", "predictor": PRED, "metric": "landing_mm", "model": 10.0,
+         "same_foot": 20.0, "skill_same_foot": 0.5},
+        {"case": "push", "predictor": "closed loop", "metric": "landing_mm", "model": 10.0,
+         "same_foot": 20.0, "skill_same_foot": 0.5},
+        {"case": "steady", "predictor": "closed loop", "metric": "landing_mm", "model": 30.0,
+         "same_foot": 2.0, "skill_same_foot": -14.0},
+    ]  # fmt: skip
+    sk = pd.DataFrame(rows)
+    text = losing_margin_text(sk, PRED)
+    assert "steady: landing point 52 mm against 1 (52.0x)" in text
+    assert "push:" not in text  # the model beats persistence there
+    assert "wins 1 of 2 (case, metric) cells: push/landing_mm" in closed_loop_wins_text(sk)
+    sk.loc[2, "skill_same_foot"] = -0.1
+    assert "wins 0 of 2 (case, metric) cells;" in closed_loop_wins_text(sk)
+    assert losing_margin_text(sk[sk["case"] == "push"], PRED) == ""

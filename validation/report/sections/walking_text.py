@@ -6,6 +6,7 @@ of the walking study (:class:`validation.experiments.walking.study_result.Walkin
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from ...experiments.walking.result_tables import WalkingTables
 from ...experiments.walking.study import MAIN_FRACTION, WalkingStudy
@@ -116,22 +117,7 @@ def _closed_loop_text(study: WalkingStudy, tabs: WalkingTables) -> str:
             f"{dc['trail_rms_mm'].mean():.0f} mm; post-impact CoM velocity "
             f"{dc['vcom_post_mm_s'].iloc[1:].mean():.0f} mm/s; steps in band: {exits}"
         )
-    att = ""
-    if len(a) and "step_time_err_ms" in a:
-        e = a.set_index("state at strike k+1")["step_time_err_ms"]
-        att = (
-            f" Which assumption breaks (step {study.warmup + 1} predicted from the closed loop's "
-            f"strike state, one part at a time from MuJoCo): the closed loop's own state gives "
-            f"{e['closed loop']:+.0f} ms; MuJoCo's momentum "
-            f"{e['closed loop, momentum from MuJoCo']:+.0f} ms, "
-            f"MuJoCo's new swing leg {e['closed loop, new swing leg from MuJoCo']:+.0f} ms, MuJoCo's "
-            f"stance foot pose {e['closed loop, stance foot pose from MuJoCo']:+.0f} ms, but MuJoCo's "
-            f"landing (new stance) leg {e['closed loop, new stance leg from MuJoCo']:+.1f} ms. The "
-            "assumption that breaks is the massless, perfectly tracked swing foot at the laws' "
-            "landing point: the laws, on the reduced model's slower CoM (no push-off energy), put "
-            "the foot ~25-50 mm short, the new stance leg lands steeper and the next step is ~50 "
-            "ms short. The momentum and the re-uprighted torso are not what breaks it."
-        )
+    att = attribution_text(a, study.warmup + 1)
     return (
         "**Closed-loop reduced walker** (`reduced_model/walking/closed_loop.py`: the same laws drive "
         "the hybrid reduced model, rolling, Eq. 27 impacts and foot switches, from one MuJoCo "
@@ -141,8 +127,21 @@ def _closed_loop_text(study: WalkingStudy, tabs: WalkingTables) -> str:
         + "; ".join(parts)
         + "."
         + att
-        + " Against persistence the closed loop never wins: it is told only the "
-        "start, the baselines every measured step before k."
+        + closed_loop_wins_text(tabs.skill)
+    )
+
+
+def closed_loop_wins_text(sk: pd.DataFrame) -> str:
+    """How often the closed loop beats persistence in the skill table's (case, metric) cells."""
+    cl = sk[sk["predictor"] == "closed loop"] if len(sk) else sk
+    cl = cl[np.isfinite(cl["skill_same_foot"])] if len(cl) else cl
+    if not len(cl):
+        return ""
+    wins = cl[cl["skill_same_foot"] > 0]
+    which = ": " + ", ".join(f"{r.case}/{r.metric}" for r in wins.itertuples()) if len(wins) else ""
+    return (
+        f" Against persistence the closed loop wins {len(wins)} of {len(cl)} (case, metric) "
+        f"cells{which}; it is told only the start, the baselines every measured step before k."
     )
 
 
@@ -183,6 +182,78 @@ def _grid_text(tabs: WalkingTables) -> str:
     )
 
 
+#: a part of the closed loop's strike state -> the assumption replacing it from MuJoCo tests
+ATTRIBUTION_PARTS = {
+    "closed loop, momentum from MuJoCo": (
+        "MuJoCo's momentum", "the locked body's momentum carried through Eq. 27"),
+    "closed loop, new swing leg from MuJoCo": (
+        "MuJoCo's new swing leg", "the swing leg's pose after the switch"),
+    "closed loop, stance foot pose from MuJoCo": (
+        "MuJoCo's stance foot pose", "the stance foot's pose at the strike"),
+    "closed loop, new stance leg from MuJoCo": (
+        "MuJoCo's landing (new stance) leg",
+        "the massless, perfectly tracked swing foot at the laws' landing point"),
+}  # fmt: skip
+
+
+def attribution_text(a: pd.DataFrame, step: int) -> str:
+    """Which part of the closed loop's strike state, taken from MuJoCo, removes most of its
+    step-time error at step ``step`` (the attribution table: one row per state at strike
+    ``k + 1``); the sentence names the part with the smallest remaining error."""
+    if not len(a) or "step_time_err_ms" not in a:
+        return ""
+    e = a.set_index("state at strike k+1")["step_time_err_ms"]
+    if "closed loop" not in e:
+        return ""
+    parts = {k: float(e[k]) for k in ATTRIBUTION_PARTS if k in e and np.isfinite(e[k])}
+    if not parts:
+        return ""
+    best = min(parts, key=lambda k: abs(parts[k]))
+    own = float(e["closed loop"])
+    listed = ", ".join(f"{ATTRIBUTION_PARTS[k][0]} {v:+.1f} ms" for k, v in parts.items())
+    if abs(parts[best]) < 0.5 * abs(own):
+        verdict = (
+            f"The assumption that breaks is {ATTRIBUTION_PARTS[best][1]}: taking "
+            f"{ATTRIBUTION_PARTS[best][0]} alone removes {1 - abs(parts[best]) / abs(own):.0%} of "
+            "the error; the other parts leave most of it."
+        )
+    else:
+        verdict = (
+            "No single part removes half of the error: the miss is not one assumption's."
+        )
+    return (
+        f" Which assumption breaks (step {step} predicted from the closed loop's strike state, "
+        f"one part at a time from MuJoCo): the closed loop's own state gives {own:+.1f} ms; "
+        f"{listed}. {verdict}"
+    )
+
+
+def losing_margin_text(sk: pd.DataFrame, pred: str) -> str:
+    """How far the model is from persistence where it loses, per case: its mean landing and
+    next-strike CoM-velocity errors against the same-foot step's (both read from the skill
+    table)."""
+    bits = []
+    for case in dict.fromkeys(sk["case"]):
+        for m, what, unit in (("landing_mm", "landing point", "mm"),
+                              ("vcom_next_mm_s", "CoM velocity at the next strike", "mm/s")):  # fmt: skip
+            r = _row(sk, case, pred, m)
+            if r is None or not np.isfinite(r["model"]) or not r["same_foot"] > 0:
+                continue
+            if r["skill_same_foot"] <= 0:
+                bits.append(
+                    f"{case}: {what} {r['model']:.3g} {unit} against {r['same_foot']:.3g} "
+                    f"({r['model'] / r['same_foot']:.1f}x)"
+                )
+    if not bits:
+        return ""
+    return (
+        "Where it loses to persistence, the model's mean miss against the same-foot step's is "
+        + "; ".join(bits)
+        + ": a periodic gait is predicted best by its own last period, and the reduced model "
+        "leaves out the push-off's energy and the swing foot's mass. "
+    )
+
+
 def _row(sk, case, pred, metric):
     t = sk[(sk["case"] == case) & (sk["predictor"] == pred) & (sk["metric"] == metric)]
     return None if not len(t) else t.iloc[0]
@@ -216,11 +287,8 @@ def _skill_text(tabs: WalkingTables) -> str:
         + f". The model beats persistence in {len(beats)} of {len(beats) + len(loses)} "
         "(case, metric) pairs: "
         + ", ".join(f"{r.case}/{r.metric}" for r in beats.itertuples())
-        + ". Where it loses, it loses on the steady gait by a wide margin: a periodic gait is "
-        "predicted best by its own last period, and the reduced model's misses (the landing "
-        "point ~50 mm short, the CoM ~60 mm/s slow at the next strike: the push-off's energy "
-        "is missing, the swing foot is massless and tracked perfectly) are far above the "
-        "gait's step-to-step variation. "
+        + ". "
+        + losing_margin_text(sk, pred)
         + same_timing_text(sk, pred)
         + window_text(getattr(tabs, "window_skill", None), pred)
     )
