@@ -3,6 +3,7 @@ early-stop check of a roll, and the locked-biped starts (``locked_biped`` and ``
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -12,7 +13,7 @@ from reduced_model.body import RigidBody
 from reduced_model.dynamics.state import initial_state
 from reduced_model.spatial import homogeneous, so3_exp
 
-from ...results import CaseChecks, Check, Metrics
+from ...results import CaseChecks, Check, Metrics, metric
 
 if TYPE_CHECKING:
     from ..case_record import ValidationCase
@@ -22,6 +23,7 @@ __all__ = [
     "LEDGER_RESIDUAL_DOC",
     "CONTACT_EQ27_DOC",
     "LEDGER_METRICS",
+    "LedgerMetrics",
     "ledger_residual_rel_max",
     "ledger_metrics",
     "case_profile",
@@ -56,6 +58,18 @@ LEDGER_METRICS = {
     "contact_window_max_ms": ("ms", "longest window of the contact dissipation compared"),
     "ledger_residual_rel_max": ("1", LEDGER_RESIDUAL_DOC),
 }
+
+
+@dataclass(frozen=True, kw_only=True)
+class LedgerMetrics(Metrics):
+    """The base of a kind's metrics whose impacts have an energy ledger: the fields of
+    :data:`LEDGER_METRICS` (filled by :func:`ledger_metrics`), before the kind's own."""
+
+    contact_dissipation_mean_J: float = metric(*LEDGER_METRICS["contact_dissipation_mean_J"])
+    contact_rel_err_eq27_max: float = metric(*LEDGER_METRICS["contact_rel_err_eq27_max"])
+    contact_window_min_ms: float = metric(*LEDGER_METRICS["contact_window_min_ms"])
+    contact_window_max_ms: float = metric(*LEDGER_METRICS["contact_window_max_ms"])
+    ledger_residual_rel_max: float = metric(*LEDGER_METRICS["ledger_residual_rel_max"])
 
 
 def ledger_residual_rel_max(ledger) -> float:

@@ -12,10 +12,10 @@ import pandas as pd
 
 from mujoco_models.single_body import build_single_body
 
-from ...results import CaseResult, Metrics, metric
+from ...results import CaseResult, metric
 from ..measure.roll_compare import DROP_RECORD_S, drop_states, run_drops_ledger
 from . import param, register
-from ._common import LEDGER_METRICS, case_checks, case_profile, ledger_metrics, mujoco_work
+from ._common import LedgerMetrics, case_checks, case_profile, ledger_metrics, mujoco_work
 
 if TYPE_CHECKING:
     from ..case_record import ValidationCase
@@ -46,18 +46,13 @@ class DropsParams:
 
 
 @dataclass(frozen=True, kw_only=True)
-class DropsMetrics(Metrics):
+class DropsMetrics(LedgerMetrics):
     impacts: float = metric("count", "drops measured")
     loss_rel_err_eq27_max: float = metric("1", "largest |relative error| of Eq. 27's energy loss")
     loss_rel_err_eq27_mean: float = metric("1", "mean |relative error| of Eq. 27's energy loss")
     loss_rel_err_eq17_max: float = metric("1", "largest |relative error| of Eq. 17's energy loss")
     eq26_vs_eq27_max: float = metric("rad/s, m/s", "largest twist difference of Eq. 26 and 27")
     twist_err_rel_max: float = metric("1", "largest relative post-impact twist error of Eq. 27")
-    contact_dissipation_mean_J: float = metric(*LEDGER_METRICS["contact_dissipation_mean_J"])
-    contact_rel_err_eq27_max: float = metric(*LEDGER_METRICS["contact_rel_err_eq27_max"])
-    contact_window_min_ms: float = metric(*LEDGER_METRICS["contact_window_min_ms"])
-    contact_window_max_ms: float = metric(*LEDGER_METRICS["contact_window_max_ms"])
-    ledger_residual_rel_max: float = metric(*LEDGER_METRICS["ledger_residual_rel_max"])
 
 
 @dataclass(frozen=True, kw_only=True)

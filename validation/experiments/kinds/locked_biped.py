@@ -15,12 +15,12 @@ from mujoco_models.single_body import build_single_body
 from reduced_model.hybrid.simulate import simulate_hybrid
 from reduced_model.spatial import quat_to_matrix
 
-from ...results import CaseResult, Metrics, metric
+from ...results import CaseResult, metric
 from ..measure import impacts as imp
 from ..measure.metrics import align_in_time, orientation_errors
 from . import param, register
 from ._common import (
-    LEDGER_METRICS,
+    LedgerMetrics,
     case_checks,
     case_profile,
     ledger_metrics,
@@ -48,18 +48,13 @@ class LockedBipedParams:
 
 
 @dataclass(frozen=True, kw_only=True)
-class LockedBipedMetrics(Metrics):
+class LockedBipedMetrics(LedgerMetrics):
     weld_vs_single_pos_mm: float = metric("mm", "welded biped vs single body, largest distance")
     weld_vs_single_rot_mrad: float = metric("mrad", "welded biped vs single body, rotation")
     impacts: float = metric("count", "impacts of the welded biped")
     reduced_trail_max_mm: float = metric("mm", "reduced vs MuJoCo trail until the strike")
     strike_time_err_ms: float = metric("ms", "reduced vs MuJoCo strike time")
     post_impact_twist_rel_err: float = metric("1", "relative post-impact twist error of Eq. 27")
-    contact_dissipation_mean_J: float = metric(*LEDGER_METRICS["contact_dissipation_mean_J"])
-    contact_rel_err_eq27_max: float = metric(*LEDGER_METRICS["contact_rel_err_eq27_max"])
-    contact_window_min_ms: float = metric(*LEDGER_METRICS["contact_window_min_ms"])
-    contact_window_max_ms: float = metric(*LEDGER_METRICS["contact_window_max_ms"])
-    ledger_residual_rel_max: float = metric(*LEDGER_METRICS["ledger_residual_rel_max"])
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

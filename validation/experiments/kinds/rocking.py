@@ -13,11 +13,11 @@ import pandas as pd
 from mujoco_models import state as mjs
 from reduced_model.hybrid.simulate import simulate_hybrid
 
-from ...results import CaseResult, Metrics, metric
+from ...results import CaseResult, metric
 from ..measure import impacts as imp
 from . import param, register
 from ._common import (
-    LEDGER_METRICS,
+    LedgerMetrics,
     case_checks,
     case_profile,
     ledger_metrics,
@@ -51,7 +51,7 @@ class RockingParams:
 
 
 @dataclass(frozen=True, kw_only=True)
-class RockingMetrics(Metrics):
+class RockingMetrics(LedgerMetrics):
     impacts: float = metric("count", "impacts measured in MuJoCo")
     reduced_impacts: float = metric("count", "impacts of the reduced hybrid run")
     energy_after_rel_err_max: float = metric(
@@ -59,11 +59,6 @@ class RockingMetrics(Metrics):
     )
     loss_rel_err_eq27_max: float = metric("1", "largest |relative error| of Eq. 27's loss")
     impact_time_err_max_ms: float = metric("ms", "largest impact time difference")
-    contact_dissipation_mean_J: float = metric(*LEDGER_METRICS["contact_dissipation_mean_J"])
-    contact_rel_err_eq27_max: float = metric(*LEDGER_METRICS["contact_rel_err_eq27_max"])
-    contact_window_min_ms: float = metric(*LEDGER_METRICS["contact_window_min_ms"])
-    contact_window_max_ms: float = metric(*LEDGER_METRICS["contact_window_max_ms"])
-    ledger_residual_rel_max: float = metric(*LEDGER_METRICS["ledger_residual_rel_max"])
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -60,32 +60,15 @@ def fig_trails(
             alpha=0.6,
             label="MuJoCo contact trail" if k == 0 else None,
         )
-        ax.plot(
-            p.trail_pred[:, 1],
-            p.trail_pred[:, 2],
-            color="k",
-            lw=0.9,
-            ls="--",
-            label="reduced, one-step, not compensated" if k == 0 else None,
-        )
-    for k, p in enumerate(pc):
-        ax.plot(
-            p.trail_pred[:, 1],
-            p.trail_pred[:, 2],
-            color="tab:green",
-            lw=0.9,
-            ls=":",
-            label="reduced, one-step, compensated" if k == 0 else None,
-        )
-    for k, p in enumerate(pf):
-        ax.plot(
-            p.trail_pred[:, 1],
-            p.trail_pred[:, 2],
-            color="tab:purple",
-            lw=0.8,
-            alpha=0.8,
-            label="reduced, free-running" if k == 0 else None,
-        )
+    # the reduced model's trails: one line style per prediction mode, one legend entry each
+    for preds, label, style in (
+        (pn, "reduced, one-step, not compensated", dict(color="k", lw=0.9, ls="--")),
+        (pc, "reduced, one-step, compensated", dict(color="tab:green", lw=0.9, ls=":")),
+        (pf, "reduced, free-running", dict(color="tab:purple", lw=0.8, alpha=0.8)),
+    ):
+        for k, p in enumerate(preds):
+            ax.plot(p.trail_pred[:, 1], p.trail_pred[:, 2], label=label if k == 0 else None,
+                    **style)  # fmt: skip
     ax.plot(geo["p_x_m"], geo["p_y_m"], "x", color="tab:orange", ms=5, label="p_k (axis crossings)")
     ax.plot(
         geo["pbar_x_m"], geo["pbar_y_m"], "o", color="tab:orange", ms=3, label="pbar_k (Eq. 31)"
