@@ -34,6 +34,7 @@ parameter record (:class:`BipedParams`) that builds it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -264,7 +265,13 @@ class BipedDescription:
         return {side: f"{side}_foot" for side in SIDES}
 
     def segments(self) -> tuple[SegmentSpec, ...]:
-        """Every segment: parent, neutral offset, joints, mass properties; parents first."""
+        """Every segment: parent, neutral offset, joints, mass properties; parents first (built
+        once per description: the description and its segments are immutable, the offsets
+        read-only)."""
+        return self._segments
+
+    @functools.cached_property
+    def _segments(self) -> tuple[SegmentSpec, ...]:
         segs = [
             SegmentSpec("pelvis", None, np.zeros(3), (), self._named(self.pelvis, "pelvis", None))
         ]
@@ -294,6 +301,8 @@ class BipedDescription:
                         self._named(body, f"{side}_{seg}", side if seg == "foot" else None),
                     )
                 )
+        for sg in segs:
+            sg.offset.setflags(write=False)
         return tuple(segs)
 
     @staticmethod

@@ -20,6 +20,7 @@ Two independent checks:
 from __future__ import annotations
 
 import ast
+import functools
 import json
 import re
 import subprocess
@@ -120,11 +121,21 @@ def _imported_names(mod: str, path: Path, node) -> list[str]:
     return [f"{prefix}.{a.name}" for a in node.names]
 
 
-def import_graph() -> list[Edge]:
+@functools.cache
+def parsed(path: Path) -> ast.Module:
+    """The syntax tree of the file ``path`` (parsed once per test process: the tests only read
+    it)."""
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
+@functools.cache
+def import_graph() -> tuple[Edge, ...]:
+    """Every import of the packages as an edge, counting imports inside functions (built once
+    per test process: the tests only read it)."""
     modules = module_files()
     edges = []
     for mod, path in modules.items():
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        tree = parsed(path)
         for node, top in _imports(tree):
             names = _imported_names(mod, path, node)
             if isinstance(node, ast.ImportFrom):
@@ -134,7 +145,7 @@ def import_graph() -> list[Edge]:
                 t = _resolve(t, modules)
                 if t != mod:
                     edges.append(Edge(mod, t, node.lineno, top))
-    return edges
+    return tuple(edges)
 
 
 def _layer(name: str) -> str:
@@ -440,8 +451,7 @@ def _all_private_imports() -> tuple[list[str], int]:
     }
     scanned = {**module_files(), **tests}
     for mod, path in scanned.items():
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        found += private_imports(mod, path, tree)
+        found += private_imports(mod, path, parsed(path))
     return found, len(scanned)
 
 

@@ -260,7 +260,10 @@ def test_g1_walk_study_points_reach_the_walk_and_its_reduced_model():
 
     def run(key):
         p = pts[key]
-        row = run_point({"id": p.id, "point": study.point, "data": p.data, "source": "g1_walk"})
+        # the fewest heel strikes the kind compares the reduced model on (8 after the start),
+        # not the study's 14: the test follows the swept values, not the gait's settling
+        data = {**p.data, "validation": {**p.data["validation"], "steps": 9}}
+        row = run_point({"id": p.id, "point": study.point, "data": data, "source": "g1_walk"})
         assert row["status"] == "ok", row["error"]
         return row
 

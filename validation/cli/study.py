@@ -268,7 +268,7 @@ def budget_stage(args, study, out: Path, table, *, failed: int) -> int:
         print(f"  {m}: all false {r.e_none:.3g} = {parts} + residual {r.e_all:.3g} "
               f"[{r.lo:.3g}, {r.hi:.3g}] (bound {r.bound:g})")  # fmt: skip
     print(b.switches.to_string(index=False))
-    for c in b.checks:
+    for c in b.all_checks:
         if not c.passed:
             print(f"  FAILED {c.name}: {c.value:.4g} (bound {c.kind} {c.bound:g})")
     if args.json:

@@ -314,13 +314,15 @@ def test_walk_writes_progress_and_the_step_table_as_it_goes(tmp_path, capsys, mo
         return real(self, path, *a, **k)
 
     monkeypatch.setattr(pd.DataFrame, "to_csv", spy)
-    rc = main(["walk", "--steps", "4", "--warmup", "2", "--out", str(tmp_path)])
+    # the fewest steps that show a write between strikes: 2 warm-up + 3 compared
+    rc = main(["walk", "--steps", "3", "--warmup", "2", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 0, err
     assert "Traceback" not in err
-    assert ".. step 2/6" in err and ".. step 4/6" in err and ".. step 6/6" in err, err
-    # written at heel strikes 2, 4, 6 (that many completed steps) and once more at the end
-    assert seen == [2, 4, 6, 6], seen
+    assert ".. step 2/5" in err and ".. step 4/5" in err and ".. step 5/5" in err, err
+    # written at heel strikes 2 and 4 (that many completed steps), at the last one (5, not a
+    # multiple of 2) and once more at the end
+    assert seen == [2, 4, 5, 5], seen
     summ = (tmp_path / "walk_summary.json").read_text()
     assert "NaN" not in summ and "Infinity" not in summ
 

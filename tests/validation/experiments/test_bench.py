@@ -47,7 +47,7 @@ def measured(setup):
 
     return performance(
         setup, repeats=1, scaling_sizes=(1, 40), startup=False, numpy_max=40, quick=True,
-        crossover_sizes=(8, 40),
+        crossover_sizes=(8, 40), latency_repeats=3, fixed_cost_repeats=(3, 20),
     )  # fmt: skip
 
 

@@ -109,9 +109,13 @@ def test_the_budget_fails_its_checks_when_it_should():
     spec = BudgetSpec(residual={"step_time_ms": 0.5}, switches=dict.fromkeys(PROBES, 0.2),
                       resamples=200)  # fmt: skip
     b = analyse(t, spec, metrics=["step_time_ms"])
-    failed = {c.name for c in b.checks if not c.passed}
+    failed = {c.name for c in b.all_checks if not c.passed}
     assert "step_time_ms: corners without a walked repeat" in failed
     assert "impact_joint_change_mrad: switch H2 on / off" in failed
+    # the fallen corner is the design's coverage, the switch a check of the testbed
+    assert {c.name for c in b.coverage} == {"step_time_ms: corners without a walked repeat"}
+    assert "step_time_ms: corners without a walked repeat" not in {c.name for c in b.checks}
+    assert not b.passed
     # a walk that fell is left out of the switch check: its probe measured the fall
     fell = t.iloc[[0]].assign(walked=0.0, impact_joint_change_mrad=1e3, step_time_ms=np.nan)
     fell.loc[:, "validation.locked_impact"] = True

@@ -55,23 +55,28 @@ def performance(
     numpy_max: int = 10_000,
     quick: bool = False,
     crossover_sizes=None,
+    latency_repeats: int = 21,
+    fixed_cost_repeats: tuple[int, int] = (15, 100),
 ):
     """Every measurement of this module, JSON-able (tables as lists of records); ``numpy_max``:
     the largest batch timed on the numpy reference in the scaling table; ``quick``: fewer
     crossover sizes (or ``crossover_sizes``), and the first use of the sweep + optimum only (not
-    ``testbed design``)."""
+    ``testbed design``); ``latency_repeats``: the single rollout's repeats; ``fixed_cost_repeats``:
+    the fixed cost's ``(repeats, calls)``."""
     ncores = os.cpu_count() or 1
     sizes = crossover_sizes or (QUICK_CROSSOVER_SIZES if quick else perf.CROSSOVER_SIZES)
     out = {
         "cpu_count": os.cpu_count(),
         "load_average_1min": float(os.getloadavg()[0]),
         "sweep": full_sweep_timings(setup, repeats),
-        "latency": perf.single_rollout_latency(setup).to_dict(orient="records"),
+        "latency": perf.single_rollout_latency(setup, latency_repeats).to_dict(orient="records"),
         "scaling": perf.scaling_table(setup, scaling_sizes, repeats=5, numpy_max=numpy_max).to_dict(
             orient="records"
         ),
         "kernel": perf.kernel_rates(repeats=5 if quick else 7),
-        "fixed_cost": perf.fixed_cost(setup),
+        "fixed_cost": perf.fixed_cost(
+            setup, repeats=fixed_cost_repeats[0], calls=fixed_cost_repeats[1]
+        ),
         "thread_crossover": {
             "as_is": perf.thread_crossover(setup, sizes, repeats=5),
             "cores_busy": perf.thread_crossover(setup, sizes, busy=ncores, repeats=5),

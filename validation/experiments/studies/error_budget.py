@@ -194,7 +194,10 @@ class ErrorBudget:
     realistic walker's error ``e({})``), ``effects`` (metric, factors, effect, lo, hi: main
     effects and two-factor interactions), ``residual`` (metric, e_none, e_all, lo, hi, bound),
     ``switches`` (probe, hypothesis, given, off, on, ratio, margin), ``corners`` (metric, corner, n,
-    mean, imputed) and the ``checks`` (the residual bounds, the switch margins, every corner walked)."""
+    mean, imputed), the ``checks`` of the testbed (the residual bounds, the switch margins: a
+    regression when one fails) and the ``coverage`` of the design (per metric, its corners
+    without a walked repeat: a finding of the study when it is not 0, and the study's run fails
+    on it so that a fallen corner is never read past)."""
 
     shapley: pd.DataFrame
     effects: pd.DataFrame
@@ -202,10 +205,16 @@ class ErrorBudget:
     switches: pd.DataFrame
     corners: pd.DataFrame
     checks: tuple[Check, ...]
+    coverage: tuple[Check, ...] = ()
+
+    @property
+    def all_checks(self) -> tuple[Check, ...]:
+        """The coverage checks, then the testbed's."""
+        return self.coverage + self.checks
 
     @property
     def passed(self) -> bool:
-        return all(c.passed for c in self.checks)
+        return all(c.passed for c in self.all_checks)
 
     def to_json(self) -> dict:
         return {
@@ -221,7 +230,7 @@ class ErrorBudget:
                     "kind": c.kind,
                     "passed": c.passed,
                 }  # fmt: skip
-                for c in self.checks
+                for c in self.all_checks
             ],
         }
 
@@ -264,11 +273,12 @@ def analyse(table: pd.DataFrame, spec: BudgetSpec, metrics=None) -> ErrorBudget:
     names = [f"H{i + 1}" for i in range(k)]
     a = (1.0 - spec.level) / 2.0
     rng = np.random.default_rng(spec.seed)
-    shap, eff, res, corners, checks = [], [], [], [], []
+    shap, eff, res, corners, checks, coverage = [], [], [], [], [], []
     for m in list(metrics or ERROR_METRICS):
         groups = corner_matrix(table, m)
         empty = [j for j, g in enumerate(groups) if len(g) == 0]
-        checks.append(Check(f"{m}: corners without a walked repeat", float(len(empty)), 0.0, "<="))
+        coverage.append(Check(f"{m}: corners without a walked repeat", float(len(empty)), 0.0,
+                              "<="))  # fmt: skip
         if len(empty) > spec.impute_max:
             continue
         walked = [j for j in range(2**k) if j not in empty]
@@ -306,7 +316,7 @@ def analyse(table: pd.DataFrame, spec: BudgetSpec, metrics=None) -> ErrorBudget:
         checks.append(Check(f"{r.probe}: switch H{r.hypothesis} on / off", float(r.ratio),
                             float(r.margin), "<="))  # fmt: skip
     return ErrorBudget(pd.DataFrame(shap), pd.DataFrame(eff), pd.DataFrame(res), sw,
-                       pd.DataFrame(corners), tuple(checks))  # fmt: skip
+                       pd.DataFrame(corners), tuple(checks), tuple(coverage))  # fmt: skip
 
 
 def switch_table(table: pd.DataFrame, spec: BudgetSpec) -> pd.DataFrame:

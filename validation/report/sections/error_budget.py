@@ -24,11 +24,12 @@ TITLE = "Error budget: which hypothesis breaks the model (Section IV's five, abl
 
 def regression_checks(sb: StoredBudget) -> list[Check]:
     """The section's checks: every all-true residual within its declared bound and every switch's
-    probe within its declared margin. (A corner whose every repeat fell is a finding of the
-    study, stated in the text and its table, not a regression of the testbed.)"""
+    probe within its declared margin: the budget's ``checks``. (Its ``coverage``, a corner whose
+    every repeat fell, is a finding of the study, stated in the text and its table, not a
+    regression of the testbed.)"""
     if sb.budget is None:
         return []
-    return [c for c in sb.budget.checks if "corners without a walked repeat" not in c.name]
+    return list(sb.budget.checks)
 
 
 def budget_text(sb: StoredBudget) -> str:
@@ -103,7 +104,7 @@ def section(sb: StoredBudget, fig_dir: Path | None) -> Section:
          "margin on the ratio", b.switches),
         ("Main effects and two-factor interactions (the factorial's contrasts)", b.effects),
         ("The study's own checks (with every corner walked)",
-         pd.DataFrame([c.as_row() for c in b.checks])),
+         pd.DataFrame([c.as_row() for c in b.all_checks])),
     ]  # fmt: skip
     if fig_dir is not None and len(b.shapley):
         path = save(budget_figure(b.shapley, b.residual), Path(fig_dir) / "error_budget.png",
