@@ -49,7 +49,8 @@ def register(sub) -> None:
                    "again (a walking point that fell is a result either way)")  # fmt: skip
     p.add_argument("--overwrite", action="store_true", help="start again if --out exists")
     p.add_argument("--check", action="store_true", help="validate the study and list its points")
-    p.add_argument("--plot", action="store_true", help="draw the fidelity maps of the table")
+    p.add_argument("--plot", action="store_true",
+                   help="draw the fidelity maps of the table (the study runs first if it has none)")
     p.add_argument("--figures", metavar="DIR", help="where --plot writes (default: beside --out)")
     p.add_argument("--bench", action="store_true", help="40-point study on 1 and 2 workers")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
@@ -127,7 +128,16 @@ def run(args) -> int:
         for p in study.points:
             print(f"  {p.id} point {p.index} repeat {p.repeat} {p.params} {p.perturbed}")
         return 0
-    if not args.plot:
+    from validation.experiments.studies.table import read_table
+
+    # --plot without a table runs the study first (into the same table), then draws it
+    first = args.plot and read_table(out, study).empty
+    if first:
+        from validation.limits import check_writable_file
+
+        check_writable_file(out, "--out")
+        say(f"{out}: no results table yet: the study runs first, then --plot draws it")
+    if not args.plot or first:
         from validation.experiments.studies.runner import run_study
 
         r = run_study(study, out, scheduler=args.scheduler, n_workers=args.workers,
@@ -138,18 +148,18 @@ def run(args) -> int:
         if r.lost:
             lost = r.table[r.table["status"] == "lost"]
             say(f"{r.lost} point(s) lost: {lost['error'].iloc[0]}; --resume runs them again")
-        if study.budget is not None:
+        if study.budget is not None and not first:
             return budget_stage(args, study, out, r.table, failed=r.failed)
-        if args.json:
-            print(r.table.to_json(orient="records"))
-        return 1 if r.failed else 0
+        if not first:
+            if args.json:
+                print(r.table.to_json(orient="records"))
+            return 1 if r.failed else 0
     from validation.experiments.studies.maps import summarize
-    from validation.experiments.studies.table import read_table
     from validation.report.figures.studies import plot_study
 
     table = read_table(out, study)
     if table.empty:
-        raise FileNotFoundError(f"no results table {out}: run the study first (without --plot)")
+        raise FileNotFoundError(f"no results table {out}: the study wrote no row to draw")
     figs = plot_study(summarize(table, study.params, study.bounds), study,
                       args.figures or out.with_suffix(""))  # fmt: skip
     if study.point == "mujoco_work_precision":
@@ -196,16 +206,19 @@ def _adaptive(args, study, out: Path) -> int:
                   + f", N = {s.n}, seed {s.seed}, failures: {s.failure}; case {study.case}")  # fmt: skip
         print("  ranges checked by the case's schema at their ends; nothing run")
         return 0
+    # --plot without a table runs the search first (into the same table), then draws it
+    first = False
     if args.plot:
-        if read_table(out).empty:
-            raise FileNotFoundError(f"no results table {out}: run the study first (without --plot)")
         if study.boundary is None:
             raise ValueError(f"--plot draws a [boundary] study; {study.label} is a [sensitivity] "
                              "study: its indices are in the JSON beside the table")  # fmt: skip
+        first = read_table(out).empty
+        if first:
+            say(f"{out}: no results table yet: the study runs first, then --plot draws it")
     if _stored(args, study) and (args.plot or not (args.resume or args.overwrite)):
         from validation.experiments.studies.store import load_or_run, read_stored
 
-        if args.plot:
+        if args.plot and not first:
             res, apath = read_stored(study, out).result, None
         else:
             got = load_or_run(study, out, n_workers=args.workers, scheduler=args.scheduler,
@@ -213,15 +226,16 @@ def _adaptive(args, study, out: Path) -> int:
             say(f"{study.label}: {got.provenance_text}")
             res, apath = got.result, out.with_suffix(".json")
     else:
+        replot = args.plot and not first
         r = run_study(study, out, scheduler=args.scheduler, n_workers=args.workers,
-                      resume=args.resume or args.plot, keep_failed=args.keep_failed or args.plot,
-                      overwrite=args.overwrite and not args.plot, progress=not args.plot)  # fmt: skip
+                      resume=args.resume or replot, keep_failed=args.keep_failed or replot,
+                      overwrite=args.overwrite and not replot, progress=not replot)  # fmt: skip
         res, apath = r.analysis, r.analysis_path
         if res is None:
             say(f"{out}: the search was interrupted after {r.submitted} point(s); --resume "
                 "continues")  # fmt: skip
             return 1
-        if not args.plot:
+        if not replot:
             say(f"{out}: {r.submitted} point(s) run, {r.skipped} reused from the table, "
                 f"{r.wall_s:.1f} s on {r.n_workers} worker(s); result {r.analysis_path}")  # fmt: skip
     if args.plot:
@@ -288,6 +302,16 @@ def _section5_robustness(args) -> int:
         raise ValueError(f"section5_robustness has sizes {', '.join(SIZES)}; got {size!r}")
     label = "section5_robustness" + ("" if size == "full" else f"-{size}")
     out = Path(args.out) if args.out else Path("results") / f"{label}.parquet"
+    if args.check:
+        cfg = SIZES[size]
+        var = {k: v for k, v in cfg.items() if k != "pitches_deg"}
+        pitches = cfg["pitches_deg"]
+        print(f"{label}: the optimum re-found with one input perturbed at a time: "
+              + ", ".join(f"{k} at {list(map(float, v))}" for k, v in var.items())
+              + f" ({sum(len(v) for v in var.values())} optima); the reproduction family at "
+              f"{len(pitches)} pitches from {min(pitches):g} to {max(pitches):g} deg; tables "
+              f"{out} and its _reproduction twin; nothing run")  # fmt: skip
+        return 0
     if out.exists() and not args.overwrite:
         raise FileExistsError(f"{out} exists: give --overwrite to run the study again")
     from validation.experiments.cases import check_output_dir

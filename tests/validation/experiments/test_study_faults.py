@@ -435,3 +435,30 @@ def test_study_out_that_cannot_be_written_is_refused_before_computing(tmp_path, 
     monkeypatch.setattr(run, "run_study", never)
     rc, err = _cli(["study", _study(tmp_path), "--out", "/sys/testbed/t.parquet"], capsys)
     assert rc == 2 and "--out '/sys/testbed/t.parquet' cannot be written" in err, err
+
+
+def test_plot_without_a_table_runs_the_study_then_draws_it(tmp_path, capsys, client):
+    """``--plot`` with no table yet runs the study into its table first, then draws the maps
+    from it; a second ``--plot`` reads the table and runs nothing."""
+    out = tmp_path / "t.parquet"
+    study = _study(tmp_path, seeds=(1, 2), name="plotted")
+    argv = ["study", study, "--plot", "--scheduler", client.scheduler.address, "--out", out]
+    rc, err = _cli(argv, capsys)
+    assert rc == 0, err
+    assert "no results table yet: the study runs first" in err and "2 point(s) run" in err, err
+    assert len(read_table(out)) == 2 and any((tmp_path / "t").glob("*.png"))
+    rc, err = _cli(argv, capsys)
+    assert rc == 0 and "point(s) run" not in err, err
+
+
+def test_module_study_check_states_the_work_and_runs_nothing(capsys, monkeypatch):
+    import validation.experiments.studies.section5_robustness as s5
+
+    def never(*a, **k):
+        raise AssertionError("--check ran the study")
+
+    monkeypatch.setattr(s5, "run_sizes", never)
+    for size, optima in (("report", 8), ("full", 16)):
+        assert main(["study", "section5_robustness", "--check", "--size", size]) == 0
+        out = capsys.readouterr().out
+        assert f"({optima} optima)" in out and "nothing run" in out, out
