@@ -201,8 +201,10 @@ def run_like_the_report() -> RunResults:
     lb = case("locked_biped", "locked_biped",
               metrics(LockedBipedMetrics, weld_vs_single_pos_mm=3.2e-12), [])
     energy = tuple(stub(ImpactEnergy, leg_mass_fraction=f, eq27_missed_share=m,
-                        every_joint_locks_rel_err=e)
-                   for f, m, e in ((0.01, 0.51, 0.22), (0.3, 0.58, 0.059)))  # fmt: skip
+                        every_joint_locks_rel_err=e, eq27_contact_rel_err=c,
+                        mujoco_contact_window_ms=w)
+                   for f, m, e, c, w in ((0.01, 0.51, 0.22, -0.28, 1.9),
+                                         (0.3, 0.58, 0.059, -0.24, 6.0)))  # fmt: skip
     walking = stub(
         WalkingResult, impact_energy=energy, skill=skill_table(),
         tables=stub(WalkingTables, turn_geo=turn_geo()),

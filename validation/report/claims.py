@@ -229,10 +229,13 @@ CLAIMS: tuple[Claim, ...] = (
         statement="The inertial effect of the swing leg is negligible or compensated (hypothesis "
         "5): through the step the biped is its locked inertia, at heel strike Eq. 27's",
         tested="the parametric biped walking in MuJoCo with its legs at each share of the mass "
-        "the walking study runs (servo-held joints), heel strikes predicted one step ahead",
+        "the walking study runs (servo-held joints), heel strikes predicted one step ahead; "
+        "MuJoCo's heel-strike energy is the striking sole's contact dissipation from the energy "
+        "ledger, from the last state before the contact to that sole's first normal-force "
+        "minimum (the servos' work kept out of it)",
         criteria=(Criterion(
-            "Eq. 27's relative miss of MuJoCo's heel-strike loss, at each leg share (the "
-            "largest)", "walking.impact_energy", "<=", IMPACT_BOUND_PCT, "%", 100.0,
+            "Eq. 27's relative error against MuJoCo's heel-strike contact dissipation, at each "
+            "leg share (the largest)", "walking.impact_energy", "<=", IMPACT_BOUND_PCT, "%", 100.0,
             "declared: the impacts row's bound: were the legs negligible, a heel strike would "
             "be one rigid body's and Eq. 27 as close as it is there",
             derive=rd.leg_share_miss, narrow=_pct,

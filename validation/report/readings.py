@@ -125,11 +125,14 @@ def trail_share(m) -> float:
 
 
 def leg_share_miss(energy) -> dict[float, float]:
-    """Hypothesis 5: ``|share of MuJoCo's heel-strike loss that Eq. 27 misses|`` per leg share
-    (the walking study's :class:`~validation.experiments.walking.study_result.ImpactEnergy` rows)."""
+    """Hypothesis 5: ``|Eq. 27's relative error against MuJoCo's heel-strike contact
+    dissipation|`` per leg share (the striking sole's, from the impact energy ledger over the
+    window to its first normal-force minimum; the servos' work kept out of it) from the walking
+    study's :class:`~validation.experiments.walking.study_result.ImpactEnergy` rows; ``nan`` at a
+    share whose strikes have no ledger (the verdict then reads invalid data)."""
     if not energy:
         raise Missing("the walking study has no impact-energy rows")
-    return {float(e.leg_mass_fraction): abs(float(e.eq27_missed_share)) for e in energy}
+    return {float(e.leg_mass_fraction): abs(float(e.eq27_contact_rel_err)) for e in energy}
 
 
 def causal_cells(skill: pd.DataFrame) -> pd.DataFrame:

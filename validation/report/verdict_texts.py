@@ -112,33 +112,33 @@ def _hyp5(r) -> str:
     lo, hi = energy[0], energy[-1]
     wf = _get(r, "study_walking_fidelity")
     return _join([
-        "Eq. 27 on the locked inertia misses "
-        + ", ".join(f"{_pct(e.eq27_missed_share)} with legs at {_pct(e.leg_mass_fraction)}"
-                    for e in energy)
+        "against the striking sole's contact dissipation (energy ledger, to its first "
+        "normal-force minimum), Eq. 27 on the locked inertia is off by "
+        + ", ".join(f"{_pct(e.eq27_contact_rel_err)} with legs at {_pct(e.leg_mass_fraction)} "
+                    f"({num(e.mujoco_contact_window_ms, 'ms')})" for e in energy)
         + " of the mass"
-        + (", already at the lightest legs: most of the miss is not the legs' mass"
-           if abs(lo.eq27_missed_share) > 0.03 else ""),
+        + (", already at the lightest legs: most of the miss is not the legs' mass (the joints "
+           "are servo-held, not locked: hypothesis 2's row)"
+           if abs(lo.eq27_contact_rel_err) > 0.03 else ""),
         (f"reading hypothesis 2 as every joint locking: within "
          f"{_pct(abs(lo.every_joint_locks_rel_err))} at {_pct(lo.leg_mass_fraction)}, "
          f"{_pct(abs(hi.every_joint_locks_rel_err))} at {_pct(hi.leg_mass_fraction)}"),
-        _hyp5_contact(energy),
+        _hyp5_mixed(energy),
         (f"the causal step-time error is {num(wf.step_time_ratio_heavy_light_legs)}x larger "
          f"with legs at {_pct(wf.heavy_leg_share)} than at {_pct(wf.light_leg_share)} (walking "
          "fidelity study)") if wf is not None else "",
     ])  # fmt: skip
 
 
-def _hyp5_contact(energy) -> str:
-    """MuJoCo's heel-strike loss is the KE + PE drop over 3 ms, servos' work included; the
-    striking sole's contact dissipation (energy ledger) beside it, where the run has it."""
-    vals = [(e.leg_mass_fraction, e.eq27_contact_rel_err, e.mujoco_contact_window_ms)
-            for e in energy]  # fmt: skip
-    if not all(x is not None and np.isfinite(x) for _, x, _ in vals):
+def _hyp5_mixed(energy) -> str:
+    """The KE + PE drop over 3 ms (the servos' work included), which the criterion does not
+    read, beside the contact dissipation it reads: how much the window and the servos add."""
+    vals = [(e.leg_mass_fraction, e.eq27_missed_share) for e in energy]
+    if not all(x is not None and np.isfinite(x) for _, x in vals):
         return ""
-    return ("MuJoCo's loss here is the KE + PE drop over 3 ms, the servos' work included; "
-            "against the striking sole's contact dissipation (energy ledger, to its first "
-            "normal-force minimum) Eq. 27 is off by "
-            + ", ".join(f"{_pct(x)} at {_pct(f)} ({num(w, 'ms')})" for f, x, w in vals))  # fmt: skip
+    return ("against MuJoCo's KE + PE drop over 3 ms instead (the servos' work included; not "
+            "the criterion) Eq. 27 misses "
+            + ", ".join(f"{_pct(x)} at {_pct(f)}" for f, x in vals))  # fmt: skip
 
 
 def _prediction(r) -> str:

@@ -43,7 +43,7 @@ def test_rows_on_a_run_like_the_reports():
     assert v["impacts"].value == pytest.approx(1.7) and v["impacts"].bound == "<= 3 %"
     assert v["theorem1"].value == pytest.approx(100 * 0.027 / 266) and v["theorem1"].unit == "%"
     assert v["hyp2"].value == pytest.approx(2.3)  # held under welded joints: the value there
-    assert v["hyp5"].value == pytest.approx(58.0)  # the largest miss, never the best share
+    assert v["hyp5"].value == pytest.approx(28.0)  # the largest miss, never the best share
     assert v["prediction"].value == pytest.approx(-0.44)  # the median cell, not the best (0.72)
     assert v["humanoid"].value == pytest.approx(18.8) and v["humanoid"].bound == "<= 10 mm"
     assert v["gait"].value == pytest.approx(3.9) and v["gait"].bound == "<= 2 deg"
@@ -53,7 +53,10 @@ def test_rows_on_a_run_like_the_reports():
     # KE + PE drop's 246 % is stated beside it, and every window
     assert "968 %" in v["hyp2"].text and "missed by 965 %" in v["hyp2"].text
     assert "246 %" in v["hyp2"].text and "3 ms to 5 ms" in v["hyp2"].text
-    assert "51 % at 1 %, 58 % at 30 %" in v["hyp5"].text
+    # hypothesis 5 reads the contact's dissipation (28 %, 24 %), the KE + PE drop beside it
+    assert "-28 % with legs at 1 % (1.9 ms), -24 % with legs at 30 %" in v["hyp5"].text
+    assert "(the servos' work included; not the criterion) Eq. 27 misses 51 % at 1 %, 58 % at 30 %" in (
+        v["hyp5"].text)
     assert "5 of 12 (case, metric) cells" in v["prediction"].text
     assert "G1 10.5 mm, TALOS 18.8 mm" in v["humanoid"].text
     assert "missed by 1.9 deg" in v["gait"].text and "21 deg turn" in v["gait"].text
@@ -80,7 +83,8 @@ def _skills(r, k):
 
 
 def _misses(r, light, heavy):
-    energy = tuple(dataclasses.replace(e, eq27_missed_share=m)
+    """Eq. 27 off MuJoCo's heel-strike contact dissipation by ``light`` and ``heavy``."""
+    energy = tuple(dataclasses.replace(e, eq27_contact_rel_err=m)
                    for e, m in zip(r.walking.impact_energy, (light, heavy), strict=True))  # fmt: skip
     return vr.with_part(r, "walking", impact_energy=energy)
 
@@ -370,8 +374,9 @@ def test_verdicts_are_deterministic_and_json_ready():
 
 
 def test_leg_share_values_are_read_per_share():
-    e = (dataclasses.replace(vr.stub(ImpactEnergy, leg_mass_fraction=0.3), eq27_missed_share=-0.2),)
-    assert readings.leg_share_miss(e) == {0.3: 0.2}
+    e = (dataclasses.replace(vr.stub(ImpactEnergy, leg_mass_fraction=0.3), eq27_contact_rel_err=-0.2,
+                             eq27_missed_share=0.9),)  # fmt: skip
+    assert readings.leg_share_miss(e) == {0.3: 0.2}  # the contact's reading, not the mixed one
 
 
 def test_a_strict_bound_is_not_met_at_the_bound_and_a_wide_one_is():
