@@ -11,10 +11,19 @@ the steps completed by strike ``k`` only (:func:`reduced_model.models.observed.o
   mirrored), ``beta = (X^T X + lambda I)^-1 X^T Y`` with an unpenalised intercept; fewer than
   ``min_steps`` completed steps: not predicted.
 
+* ``"same_timing"``: knows what the paper's model knows at strike ``k``, MuJoCo's state just
+  before the impact, and adds the same foot's last measured impact jump: for the CoM velocity
+  and the angular momentum about the new contact just after impact ``k``,
+  ``x_post(k) = x_pre(k) + (x_post(k - 2) - x_pre(k - 2))``, the jump turned from step
+  ``k - 2``'s frame into step ``k``'s (the pre-impact momentum about the contact is
+  ``L_O - c x p`` from ``P_world``). It predicts those two quantities only (the others end at
+  strike ``k + 1``, where it would be persistence).
+
 A step without the steps it needs has status ``invalid_start:<why>`` and no prediction. The
-baselines predict the quantities the strike states observe (step time, landing point, CoM and its
-velocity at the next strike, the momentum about the stance contact then, heading); the others
-(post-impact velocities and momentum, energy, trail) are not predicted.
+persistence baselines and the regression predict the quantities the strike states observe (step
+time, landing point, CoM and its velocity at the next strike, the momentum about the stance
+contact then, heading); the others (post-impact velocities and momentum, energy, trail) are not
+predicted.
 """
 
 from __future__ import annotations
@@ -30,7 +39,15 @@ from .observed import to_world as _to_world_q
 from .protocol import StepPrediction
 from .registry import register
 
-__all__ = ["PersistenceModel", "RegressionModel", "PERSISTENCE", "PREVIOUS", "REGRESSION"]
+__all__ = [
+    "PersistenceModel",
+    "RegressionModel",
+    "SameTimingModel",
+    "PERSISTENCE",
+    "PREVIOUS",
+    "REGRESSION",
+    "SAME_TIMING",
+]
 
 
 def _mirror(key: str, v: np.ndarray) -> np.ndarray:
@@ -175,9 +192,58 @@ class RegressionModel:
         return out
 
 
+def _pre_impact(s) -> tuple[np.ndarray, np.ndarray]:
+    """The CoM velocity and the angular momentum about the contact point just before strike
+    ``s`` (from its ``P_world``: angular about the world origin, then linear)."""
+    P = np.asarray(s.P_world, float)
+    c = np.asarray(s.contact_m, float)
+    return P[3:] / s.mass_kg, P[:3] - np.cross(c, P[3:])
+
+
+def _turned(v: np.ndarray, frm, to) -> np.ndarray:
+    """A free vector (xy turned, z kept) from step frame ``frm`` into step frame ``to``."""
+    return _to_world_q(to, "vcom_next_m_s", to_local(frm, "vcom_next_m_s", v))
+
+
+@dataclass(frozen=True)
+class SameTimingModel:
+    """The pre-impact state at strike ``k`` plus the same foot's last impact jump (module
+    docstring): the post-impact CoM velocity and angular momentum about the new contact."""
+
+    name: str = "same_timing"
+
+    @property
+    def label(self) -> str:
+        return "same timing (pre-impact state + last same-foot jump)"
+
+    def predict_steps(self, inputs: WalkInputs, indices) -> list[StepPrediction]:
+        out = []
+        for k in indices:
+            s, b = inputs.strikes.get(k), inputs.strikes.get(k - 2)
+            if s is None or not has_point_state(s):
+                out.append(_fail(inputs, k, "the strike has no CoM, contact point or mass"))
+                continue
+            if b is None or not has_point_state(b) or b.vcom_post_m_s is None or (
+                    b.L_contact_post is None):  # fmt: skip
+                out.append(_fail(inputs, k, f"strike {k - 2} has no post-impact measurement"))
+                continue
+            v_pre, L_pre = _pre_impact(s)
+            vb, Lb = _pre_impact(b)
+            fk, fb = step_frame(s), step_frame(b)
+            out.append(StepPrediction(
+                index=k, stance=s.stance, t_strike=s.t_strike,
+                status=f"foot_strike:{'left' if s.stance == 'right' else 'right'}",
+                vcom_post_m_s=v_pre + _turned(np.asarray(b.vcom_post_m_s) - vb, fb, fk),
+                L_contact_post=L_pre + _turned(np.asarray(b.L_contact_post) - Lb, fb, fk),
+            ))  # fmt: skip
+        return out
+
+
 #: Persistence of the same foot (step ``k - 2``): the arena's reference for skill.
 PERSISTENCE = register(PersistenceModel("persistence", 2))
 #: The previous step (``k - 1``), mirrored.
 PREVIOUS = register(PersistenceModel("previous", 1))
 #: The causal ridge regression on earlier steps.
 REGRESSION = register(RegressionModel())
+#: The pre-impact state plus the same foot's last impact jump (post-impact quantities only).
+SAME_TIMING = register(SameTimingModel())

@@ -65,7 +65,13 @@ class StrikeState:
     Optional, for the point-foot templates and the baselines (:mod:`reduced_model.models`;
     ``None`` when the walk did not record them): ``com_m`` (3,), the CoM (world, m);
     ``contact_m`` (3,), the new stance sole's contact point on the floor when the strike is seen
-    (world, m); ``mass_kg``, the total mass (kg)."""
+    (world, m); ``mass_kg``, the total mass (kg).
+
+    Optional, measured just after this strike's impact (3 ms after the new contact), for the
+    same-timing baseline: ``vcom_post_m_s`` (3,), the CoM velocity (world, m/s);
+    ``L_contact_post`` (3,), the angular momentum about ``contact_m`` (kg m^2/s). They are known
+    from shortly after the strike on: a model predicting step ``k`` may read them at strikes
+    ``j < k`` only."""
 
     index: int
     stance: str
@@ -76,6 +82,8 @@ class StrikeState:
     com_m: np.ndarray | None = None
     contact_m: np.ndarray | None = None
     mass_kg: float | None = None
+    vcom_post_m_s: np.ndarray | None = None
+    L_contact_post: np.ndarray | None = None
 
     def __post_init__(self):
         if self.stance not in ("left", "right"):
@@ -85,10 +93,11 @@ class StrikeState:
                 f"H_w_foot must be (4, 4) and P_world (6,), got {np.shape(self.H_w_foot)} and "
                 f"{np.shape(self.P_world)}"
             )
-        for name in ("com_m", "contact_m"):
+        for name, unit in (("com_m", "m"), ("contact_m", "m"), ("vcom_post_m_s", "m/s"),
+                           ("L_contact_post", "kg m^2/s")):  # fmt: skip
             v = getattr(self, name)
             if v is not None and (np.shape(v) != (3,) or not np.all(np.isfinite(v))):
-                raise ValueError(f"{name} must be a finite (3,) vector (m), got {v!r}")
+                raise ValueError(f"{name} must be a finite (3,) vector ({unit}), got {v!r}")
         if self.mass_kg is not None and not (np.isfinite(self.mass_kg) and self.mass_kg > 0):
             raise ValueError(f"mass_kg must be a positive finite mass (kg), got {self.mass_kg!r}")
 

@@ -193,7 +193,7 @@ def test_the_regression_uses_only_earlier_steps_and_learns_a_linear_law():
 
 
 def test_every_arena_model_is_registered():
-    for n in ("lip", "alip", "persistence", "previous", "regression"):
+    for n in ("lip", "alip", "persistence", "previous", "regression", "same_timing"):
         assert get_model(n).name == n
 
 
@@ -234,3 +234,51 @@ def test_the_templates_closed_loop_transfers_the_support_with_the_state_continuo
     # without a placement law the closed loop stops after its first step, saying why
     bare = model.closed_loop(WalkInputs(None, None, None, "no_spin", inp.strikes), 1, 3)
     assert bare.failed and "no placement law" in bare.status and len(bare.steps) == 1
+
+
+def _with_post(s: StrikeState, v_post, L_post) -> StrikeState:
+    import dataclasses
+
+    return dataclasses.replace(s, vcom_post_m_s=np.asarray(v_post, float),
+                               L_contact_post=np.asarray(L_post, float))  # fmt: skip
+
+
+def test_same_timing_adds_the_same_foots_last_jump_turned_into_the_new_frame():
+    """Strike 2's pre-impact state plus strike 0's impact jump, turned by the feet's yaw
+    difference: on a gait whose jump is the same in each step's frame it is exact; it reads
+    strike 0's post-impact measurement and never strike 2's own; a strike 0 without one is an
+    invalid start."""
+    from reduced_model.models.baselines import SAME_TIMING
+
+    turn = 0.3
+    a = _strike(0, 0.0, [0.0, 0.0, 0.8], [0.5, 0.1, 0.0], [0.0, 0.05, 0.0])
+    b = _strike(1, 0.4, [0.2, 0.0, 0.8], [0.5, -0.1, 0.0], [0.25, -0.05, 0.0])
+    c = _strike(2, 0.8, [0.4, 0.05, 0.79], [0.45, 0.2, -0.02], [0.5, 0.06, 0.0], psi=turn)
+    jump_v, jump_L = np.array([-0.1, 0.02, 0.05]), np.array([0.4, -1.5, 0.2])
+
+    def rot(v):  # step 0's frame (yaw 0) into step 2's (yaw `turn`): xy turned, z kept
+        cz, sz = math.cos(turn), math.sin(turn)
+        return np.array([cz * v[0] - sz * v[1], sz * v[0] + cz * v[1], v[2]])
+
+    def pre(s):
+        P = s.P_world
+        return P[3:] / M, P[:3] - np.cross(s.contact_m, P[3:])
+
+    va, La = pre(a)
+    a = _with_post(a, va + jump_v, La + jump_L)
+    (p,) = SAME_TIMING.predict_steps(_inputs([a, b, c]), [2])
+    vc, Lc = pre(c)
+    assert p.struck and p.step_time_s is None and p.landing_xy_m is None
+    np.testing.assert_allclose(p.vcom_post_m_s, vc + rot(jump_v), atol=1e-14)
+    np.testing.assert_allclose(p.L_contact_post, Lc + rot(jump_L), atol=1e-13)
+    # strike 2's own post-impact measurement is the answer, never an input
+    (q,) = SAME_TIMING.predict_steps(_inputs([a, b, _with_post(c, [9.0] * 3, [9.0] * 3)]), [2])
+    np.testing.assert_array_equal(q.vcom_post_m_s, p.vcom_post_m_s)
+    # a planted jump of twice the size moves the prediction by the jump
+    a2 = _with_post(a, va + 2 * jump_v, La + 2 * jump_L)
+    (r,) = SAME_TIMING.predict_steps(_inputs([a2, b, c]), [2])
+    np.testing.assert_allclose(r.vcom_post_m_s - p.vcom_post_m_s, rot(jump_v), atol=1e-14)
+    a0 = _strike(0, 0.0, [0.0, 0.0, 0.8], [0.5, 0.1, 0.0], [0.0, 0.05, 0.0])
+    (f,) = SAME_TIMING.predict_steps(_inputs([a0, b, c]), [2])
+    assert f.status == "invalid_start:strike 0 has no post-impact measurement"
+    assert f.vcom_post_m_s is None

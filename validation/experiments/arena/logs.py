@@ -315,8 +315,16 @@ class GaitLog:
                 com_m=np.asarray(r.com_m, float),
                 contact_m=np.asarray(r.contact_m, float),
                 mass_kg=float(r.mass_kg),
+                vcom_post_m_s=_finite_or_none(r.vcom_post_m_s),
+                L_contact_post=_finite_or_none(r.L_contact_post),
             )
         return strikes
+
+
+def _finite_or_none(v) -> np.ndarray | None:
+    """A stored vector, ``None`` where the log has none (written as NaN)."""
+    a = np.asarray(v, float)
+    return a if a.shape == (3,) and np.all(np.isfinite(a)) else None
 
 
 def read_dataset(folder: Path | str) -> list[GaitLog]:
