@@ -141,20 +141,52 @@ def write_report(
     )
 
 
+def previous_part_times(out_dir: Path) -> dict[str, float]:
+    """Each part's wall time (s) in the last report written to ``out_dir``, else in the committed
+    snapshot (``reports/provenance.json``: ``part_wall_s``), in run order; empty if neither has
+    them. The progress lines' ETA is read from them."""
+    for path in (Path(out_dir) / "provenance.json", REPO_ROOT / "reports" / "provenance.json"):
+        try:
+            times = json.loads(path.read_text()).get("part_wall_s")
+        except (OSError, ValueError):
+            continue
+        if isinstance(times, dict) and times:
+            return {str(k): float(v) for k, v in times.items()}
+    return {}
+
+
 class _Runner:
     """Runs the selected parts one after another, timing and logging each; keeps their typed
-    results (by key; the cases by name) and sections."""
+    results (by key; the cases by name) and sections. ``expected``: each part's wall time in the
+    last run (:func:`previous_part_times`), from which every part's start line states the
+    parts left and an ETA."""
 
-    def __init__(self, sections, say):
+    def __init__(self, sections, say, expected: dict[str, float] | None = None):
         self.only, self.say = sections, say
         self.t_all = time.perf_counter()
         self.out: list[Section] = []
         self.results: dict[str, object] = {}
         self.cases: dict = {}
         self.failed: dict[str, str] = {}
+        self.part_wall: dict[str, float] = {}
+        self.expected = {k: v for k, v in (expected or {}).items()
+                         if self.only is None or k in self.only}  # fmt: skip
 
     def _log(self, msg: str) -> None:
         self.say(f"[{time.perf_counter() - self.t_all:6.1f} s] {msg}")
+
+    def eta_text(self, key: str) -> str:
+        """``part 7 of 30, ETA 640 s`` before part ``key`` starts: the parts of the last run not
+        yet done this time, with their wall times then (a part the last run did not have is
+        counted, its time unknown)."""
+        if not self.expected:
+            return ""
+        left = [k for k in self.expected if k not in self.part_wall and k != key]
+        total = len(set(self.expected) | set(self.part_wall) | {key})
+        rest = self.expected.get(key, 0.0) + sum(self.expected[k] for k in left)
+        unknown = "" if key in self.expected else "; this part's time unknown"
+        return (f" (part {len(self.part_wall) + 1} of {total}, ETA {rest:.0f} s from the last "
+                f"run's part times{unknown})")  # fmt: skip
 
     def add(self, key: str, compute: Callable[[], object], section: Callable[[object], Section],
             *, case: bool = False):  # fmt: skip
@@ -164,7 +196,7 @@ class _Runner:
         if self.only is not None and key not in self.only:
             return None
         t0 = time.perf_counter()
-        self._log(f"{key} ...")
+        self._log(f"{key} ...{self.eta_text(key)}")
         try:
             res = compute()
             sec = section(res)
@@ -178,6 +210,7 @@ class _Runner:
         elif res is not None:
             (self.cases if case else self.results)[key] = res
         sec.wall_s = sec.wall_s or (time.perf_counter() - t0)
+        self.part_wall[key] = time.perf_counter() - t0
         self.out.append(sec)
         self._log(
             f"{key} done in {time.perf_counter() - t0:.1f} s"
@@ -287,8 +320,8 @@ def build_report(
     if readme and sections is not None:
         raise ValueError("the README's results block is rewritten from a full report only")
     say = progress or (lambda m: None)
-    run = _Runner(sections, say)
     root = Path(out_dir)
+    run = _Runner(sections, say, previous_part_times(root))
     fig_dir = root / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     prov = provenance()
@@ -310,6 +343,7 @@ def build_report(
     run.add("models", models_and_profiles, lambda r: models.section(r, fig_dir))
     _add_videos(run, fig_dir)
     wall = time.perf_counter() - run.t_all
+    prov = {**prov, "part_wall_s": {k: round(v, 2) for k, v in run.part_wall.items()}}
     write_report(run.out, run.run_results(), prov, root, wall)
     if readme and (REPO_ROOT / "README.md").exists():
         if update_readme(REPO_ROOT / "README.md", root / "verdicts.json"):

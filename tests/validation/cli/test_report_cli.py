@@ -41,3 +41,31 @@ def test_the_help_lists_the_sections(capsys):
     assert e.value.code == 0
     out = capsys.readouterr().out
     assert "Sections (for --only): section5" in out and "walking" in out and "--snapshot" in out
+
+
+def test_each_part_states_the_parts_left_and_an_eta_from_the_last_run(tmp_path):
+    """A part's start line gives its place and the ETA from the last run's part times in the
+    same folder; the run stores its own part times for the next one. A planted last run (robots
+    2 s, models 3 s) gives 'part 1 of 2, ETA 5 s', then 'part 2 of 2, ETA 3 s'."""
+    import json
+
+    from validation.report.build import build_report, previous_part_times
+
+    (tmp_path / "provenance.json").write_text(
+        json.dumps({"part_wall_s": {"section5": 40.0, "robots": 2.0, "models": 3.0}})
+    )
+    assert previous_part_times(tmp_path) == {"section5": 40.0, "robots": 2.0, "models": 3.0}
+    lines: list[str] = []
+    build_report(tmp_path, sections=["robots", "models"], progress=lines.append)
+    starts = [ln for ln in lines if "..." in ln]
+    assert "robots ... (part 1 of 2, ETA 5 s from the last run's part times)" in starts[0]
+    assert "models ... (part 2 of 2, ETA 3 s from the last run's part times)" in starts[1]
+    stored = previous_part_times(tmp_path)
+    assert list(stored) == ["robots", "models"] and all(v > 0 for v in stored.values())
+    # a part the last run did not have is counted, its time unknown
+    (tmp_path / "provenance.json").write_text(json.dumps({"part_wall_s": {"robots": 2.0}}))
+    lines.clear()
+    build_report(tmp_path, sections=["robots", "models"], progress=lines.append)
+    starts = [ln for ln in lines if "..." in ln]
+    assert "(part 2 of 2, ETA 0 s from the last run's part times; this part's time unknown)" in (
+        starts[1])
