@@ -1,10 +1,19 @@
-"""The report as one HTML page, ``index.html``.
+"""The report as one HTML page, ``index.html``, laid out as chapters with navigation that stays
+on screen (plain HTML and CSS, ``report.css`` beside this module; no script).
 
-First screen: does the paper hold? (the verdict rows of :mod:`.verdicts`, each linked to the
-section that shows it), then a table of contents. Then every section: its text rendered
-(:mod:`.markup`), figures at their printed size with captions, videos, tables in scrolling boxes
-(units in the headers, 4 significant digits, each linked to its CSV file) and its checks as
-pass/fail marks with value and bound. Provenance is folded away at the end of the first screen.
+First screen: does the paper hold? (the verdict rows of :mod:`.verdicts`, each claim linked to
+the section that decides it, the measured text two lines long and whole on a click) beside the
+sections' first-screen figures (the boundaries' summary: where each claim holds and where it
+breaks), then the verdicts' definitions, the declared criteria (folded) and the performance
+table. Navigation: a fixed sidebar on wide screens, a sticky bar with a folded menu on narrow
+ones; both list the first screen's parts, the claims with their verdicts and the sections with
+their checks. Then every section as a chapter (``<details open>``): the claims it decides, its
+text rendered (:mod:`.markup`), figures at their printed size (two a row on a wide screen), each
+linked to its image file, videos, then its tables and checks, each folded behind a summary that
+names it, counts its rows and links its CSV file. Tables scroll in their own box (units in the
+headers, 4 significant digits); on a phone the verdict table's rows stack. Provenance is folded
+away at the end of the first screen. The layout is marked ``<meta name="report-layout">``
+(:data:`LAYOUT`), which the browser test reads.
 
 Every string reaches the page through :mod:`.escape`: the page is assembled from
 :func:`~.escape.html` templates whose fields are escaped (section titles, captions, table cells
@@ -31,40 +40,17 @@ from .numbers import num
 from .section import Section
 from .verdicts import DEFINITIONS, FAILS, HOLDS, HOLDS_UNDER, Verdict
 
-__all__ = ["CSS", "index_html", "column_header", "check_unit"]
+__all__ = ["CSS", "LAYOUT", "index_html", "column_header", "check_unit"]
 
 #: Rows of a table shown on the page (the CSV file has them all).
 MAX_ROWS = 200
 
-CSS = """
-body{font-family:system-ui,sans-serif;max-width:1200px;margin:auto;padding:0 1em 3em;
- line-height:1.45;color:#222}
-h1{font-size:1.6em;margin:.6em 0 .2em}h2{margin-top:2em;border-bottom:1px solid #ddd}
-h3{font-size:1em;margin:1.2em 0 .3em}
-a{color:#0550ae}code{background:#f3f3f3;padding:0 .2em;border-radius:3px;font-size:.92em}
-pre{background:#f6f8fa;padding:.6em;overflow-x:auto;font-size:12px;line-height:1.3}
-.tw{overflow:auto;max-width:100%;max-height:34em;border:1px solid #ddd;margin:.3em 0 1em}
-table.tab{border-collapse:collapse;font-size:12.5px}
-table.tab th{position:sticky;top:0;background:#f0f3f6;font-weight:600;white-space:nowrap}
-table.tab td,table.tab th{border:1px solid #ddd;padding:2px 7px;text-align:left}
-table.tab td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
-table.claims{border-collapse:collapse;font-size:12.5px}
-table.claims th{background:#f0f3f6;font-weight:600;text-align:left}
-table.claims td,table.claims th{border:1px solid #ddd;padding:2px 7px;vertical-align:top}
-table.claims td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
-table.verdicts{border-collapse:collapse;font-size:14px;width:100%}
-table.verdicts td,table.verdicts th{border-bottom:1px solid #ddd;padding:.4em .5em;
- vertical-align:top;text-align:left}
-table.verdicts td.key{white-space:nowrap;font-variant-numeric:tabular-nums}
-.st{font-weight:600;white-space:nowrap}.holds{color:#1a7f37}.under{color:#7d5d00}
-.fails{color:#c0182a}.notrun{color:#777}
-.pass{color:#1a7f37;font-weight:700}.fail{color:#c0182a;font-weight:700}
-.gallery{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
-figure{margin:.5em 0;max-width:100%}figure img,figure video{max-width:100%;height:auto;
- border:1px solid #eee}figcaption{font-size:13px;color:#444;max-width:60em}
-nav.toc ol{columns:2;font-size:14px}details{margin:1em 0}summary{cursor:pointer}
-p.meta{color:#555;font-size:14px}
-"""
+#: The page's style (``report.css`` beside this module), inlined into the page.
+CSS = (Path(__file__).with_name("report.css")).read_text()
+
+#: The layout's version, in ``<meta name="report-layout">``: the browser test checks what this
+#: layout promises (navigation on screen, the first screen, folded tables) when a page has it.
+LAYOUT = "chapters-1"
 
 #: Unit suffixes of column names (longest first) and how a header shows them.
 _UNITS = (
@@ -130,7 +116,16 @@ def _table(df: pd.DataFrame) -> Markup:
     return html('<div class="tw"><table class="tab"><tr>{}</tr>{}</table></div>', head, join(rows))
 
 
+def _fold(fold_id: str, title: Markup, meta: Markup, body: Markup, *, open_=False) -> Markup:
+    """A detail folded behind a summary that names it (``title``, an ``<h3>``) and says what it
+    holds (``meta``: rows, its CSV link), visible without unfolding."""
+    return html('<details class="fold" id="{}"{}><summary>{} <span class="meta">{}</span>'
+                "</summary>{}</details>", fold_id, Markup(" open") if open_ else "", title, meta,
+                body)  # fmt: skip
+
+
 def _checks(s: Section) -> Markup:
+    """The section's checks, folded (open when one fails)."""
     rows = []
     for c in s.checks:
         mark = (
@@ -143,12 +138,14 @@ def _checks(s: Section) -> Markup:
                  "<td>{}</td></tr>", mark, c.name, fmt(c.value), c.kind, c.bound, check_unit(c))
         )  # fmt: skip
     n_ok = sum(c.passed for c in s.checks)
-    return html(
-        '<h3 id="{}-checks">Checks: {} of {} pass</h3>'
+    table = html(
         '<div class="tw"><table class="tab"><tr><th></th><th>check</th><th>value</th>'
         "<th>bound</th><th>unit</th></tr>{}</table></div>",
-        slug(s.key), n_ok, len(s.checks), join(rows),
-    )  # fmt: skip
+        join(rows),
+    )
+    title = html('<h3 id="{}-checks">Checks: {} of {} pass</h3>', slug(s.key), n_ok, len(s.checks))
+    meta = html("{} rows", len(s.checks))
+    return _fold(f"{slug(s.key)}-checks-table", title, meta, table, open_=n_ok < len(s.checks))
 
 
 def _img_width(path: Path) -> int | None:
@@ -170,15 +167,21 @@ def _src(path, root: Path) -> str:
     return safe_href(rel_path(Path(path), root)) or ""
 
 
+def _figure(cap: str, path, root: Path, cls: str = "", more: str = "") -> Markup:
+    """A figure at its printed size (shrunk to the page's width), linked to its image file:
+    clicking it opens the full-size image."""
+    w = _img_width(Path(path))
+    width = html(' width="{}"', w) if w else ""
+    src = _src(path, root)
+    img = html('<img src="{}"{} alt="{}">', src, width, cap)
+    if src:
+        img = html('<a class="zoom" href="{}" title="the figure at full size">{}</a>', src, img)
+    return html("<figure{}>{}<figcaption>{}{}</figcaption></figure>",
+                html(' class="{}"', cls) if cls else "", img, inline(cap), more)  # fmt: skip
+
+
 def _media(s: Section, root: Path) -> Markup:
-    out = []
-    for cap, path in s.figures:
-        w = _img_width(Path(path))
-        width = html(' width="{}"', w) if w else ""
-        out.append(
-            html('<figure><img src="{}"{} alt="{}" ><figcaption>{}</figcaption></figure>',
-                 _src(path, root), width, cap, inline(cap))
-        )  # fmt: skip
+    out = [_figure(cap, path, root) for cap, path in s.figures]
     for cap, path in s.videos:
         rel = _src(path, root)
         tag = (
@@ -191,34 +194,46 @@ def _media(s: Section, root: Path) -> Markup:
 
 
 def _first_screen_figures(sections: list[Section], root: Path) -> Markup:
-    """The sections' first-screen figures, each linked to its section."""
-    out = []
-    for s in sections:
-        if s.first_screen is None:
-            continue
-        cap, path = s.first_screen
-        w = _img_width(Path(path))
-        width = html(' width="{}"', w) if w else ""
-        out.append(html('<figure><a href="#{}"><img src="{}"{} alt="{}" ></a><figcaption>{} '
-                        '(<a href="#{}">section</a>)</figcaption></figure>', slug(s.key),
-                        _src(path, root), width, cap, inline(cap), slug(s.key)))  # fmt: skip
-    return join(out) if out else Markup("")
+    """The sections' first-screen figures, each linked to its image and to its section."""
+    return join(
+        _figure(s.first_screen[0], s.first_screen[1], root, "lead",
+                html(' (<a href="#{}">section</a>; click the figure to enlarge)', slug(s.key)))
+        for s in sections if s.first_screen is not None
+    )  # fmt: skip
 
 
-def _section(s: Section, root: Path) -> Markup:
-    out = [html('<section id="{}"><h2>{}</h2>', slug(s.key), s.title), md_to_html(s.text)]
+def _checks_mark(s: Section) -> Markup:
+    n_ok = sum(c.passed for c in s.checks)
+    if not s.checks:
+        return Markup("")
+    cls = "pass" if n_ok == len(s.checks) else "fail"
+    return html("<span class='{}'>{}/{}</span>", cls, n_ok, len(s.checks))
+
+
+def _section(s: Section, root: Path, vs: list[Verdict] = ()) -> Markup:
+    """The section as a chapter, open, that folds under its title: the claims it decides, its
+    text and figures, then its tables and checks, each folded behind a summary with its CSV."""
+    key = slug(s.key)
+    mark = _checks_mark(s)
+    checks = html(" <span class='meta'>checks {}</span>", mark) if mark else ""
+    out = [html('<section id="{}" class="chapter"><details open><summary><h2>{}</h2>{}</summary>',
+                key, s.title, checks)]  # fmt: skip
+    decides = [v for v in vs if v.anchor and slug(v.anchor) == key]
+    if decides:
+        out.append(html('<p class="decides">Decides: {} (<a href="#verdicts">verdicts</a>)</p>',
+                        join((html("{} <span class='st {}'>{}</span>", v.claim,
+                                   _STATUS_CLASS.get(v.status, "notrun"), v.status)
+                              for v in decides), "; ")))  # fmt: skip
+    out.append(md_to_html(s.text))
     out.append(_media(s, root))
     for i, (cap, df) in enumerate(s.tables):
         csv = _src(table_csv_path(root, s, i), root)
         more = f" (first {MAX_ROWS} of {len(df)} rows)" if len(df) > MAX_ROWS else ""
-        out.append(
-            html("<h3>{}</h3><p class='meta'>{} rows{} · "
-                 '<a class="csv" href="{}">{}</a></p>', inline(cap), len(df), more, csv, csv)
-            + _table(df)
-        )  # fmt: skip
+        meta = html('{} rows{} · <a class="csv" href="{}">{}</a>', len(df), more, csv, csv)
+        out.append(_fold(f"{key}-table-{i}", html("<h3>{}</h3>", inline(cap)), meta, _table(df)))
     if s.checks:
         out.append(_checks(s))
-    out.append(Markup("</section>"))
+    out.append(Markup("</details></section>"))
     return join(out, "\n")
 
 
@@ -226,6 +241,8 @@ _STATUS_CLASS = {HOLDS: "holds", HOLDS_UNDER: "under", FAILS: "fails"}
 
 
 def _verdict_table(vs: list[Verdict]) -> Markup:
+    """One row per claim, the claim linked to the section that decides it; the measured text
+    shows two lines and opens whole on a click."""
     rows = []
     for v in vs:
         cls = _STATUS_CLASS.get(v.status, "notrun")
@@ -234,20 +251,22 @@ def _verdict_table(vs: list[Verdict]) -> Markup:
             if v.value is not None
             else "–"
         )
-        link = html('<a href="#{}">section</a>', slug(v.anchor)) if v.anchor else ""
+        claim = html('<a href="#{}">{}</a>', slug(v.anchor), v.claim) if v.anchor else v.claim
         status = html("{}", v.status)
         if v.conditions:
             status += html("<br><small>{}</small>", v.conditions)
         if v.invalid:
             status += Markup("<br><small>invalid data</small>")
         rows.append(
-            html("<tr><td>{}</td><td class='st {}'>{}</td><td>{}</td><td class='key'>{}</td>"
-                 "<td>{}</td></tr>", v.claim, cls, status, inline(v.text), key, link)
+            html("<tr><td class='c'>{}</td><td class='st {}'>{}</td><td class='key'>{}</td>"
+                 "<td><details class='why'><summary>{}</summary></details></td></tr>",
+                 claim, cls, status, key, inline(v.text))
         )  # fmt: skip
     return html(
-        '<table class="verdicts" id="verdicts"><tr><th>claim of the paper</th><th>verdict</th>'
-        "<th>what this run measured (MuJoCo as ground truth)</th><th>key number</th><th></th>"
-        "</tr>{}</table>",
+        '<table class="verdicts" id="verdicts"><caption>Each claim links to the section that '
+        "decides it; click a row's text to read all of it.</caption><tr class='head'>"
+        "<th>claim of the paper</th><th>verdict</th><th>key number</th><th>what this run "
+        "measured (MuJoCo as ground truth)</th></tr>{}</table>",
         join(rows),
     )
 
@@ -301,47 +320,71 @@ def _performance_table(perf) -> Markup:
     )
 
 
-def _toc(sections: list[Section]) -> Markup:
-    items = []
-    for s in sections:
-        n_ok = sum(c.passed for c in s.checks)
-        mark = (
-            ""
-            if not s.checks
-            else html(" <span class='{}'>{}/{}</span>",
-                      "pass" if n_ok == len(s.checks) else "fail", n_ok, len(s.checks))
-        )  # fmt: skip
-        items.append(html('<li><a href="#{}">{}</a>{}</li>', slug(s.key), s.title, mark))
-    return html('<nav class="toc"><h2 id="contents">Contents</h2><ol>{}</ol></nav>', join(items))
+def _nav_lists(sections: list[Section], vs: list[Verdict], perf) -> Markup:
+    """The contents: the first screen's parts, the claims (each to the section that decides it,
+    with its verdict) and the sections (with their checks)."""
+    top = [("verdicts", "Verdicts"), ("definitions", "Definitions"), ("criteria", "Criteria")]
+    top += [("performance", "Performance")] if perf is not None else []
+    top += [("provenance", "Provenance")]
+    claims = join(
+        html("<li><span class='st {}'>{}</span> <a href='#{}' title='{}'>{}</a></li>",
+             _STATUS_CLASS.get(v.status, "notrun"), v.status, slug(v.anchor), v.claim, v.claim)
+        for v in vs if v.anchor
+    )  # fmt: skip
+    secs = join(html('<li>{} <a href="#{}" title="{}">{}</a></li>', _checks_mark(s), slug(s.key),
+                     s.title, s.title) for s in sections)  # fmt: skip
+    return html(
+        "<ol>{}</ol><p class='navh'>Claims</p><ol>{}</ol><p class='navh'>Sections</p><ol>{}</ol>",
+        join(html('<li><a href="#{}">{}</a></li>', k, t) for k, t in top), claims, secs,
+    )  # fmt: skip
+
+
+def _nav(sections: list[Section], vs: list[Verdict], perf) -> tuple[Markup, Markup]:
+    """The navigation that stays on screen: a fixed sidebar (wide screens, ``id="contents"``)
+    and a sticky bar with a folded menu (narrow screens); the CSS shows one of them."""
+    lists = _nav_lists(sections, vs, perf)
+    side = html('<nav class="side" id="contents" aria-label="contents"><p class="navh">'
+                '<a href="#top">Does the paper hold?</a></p>{}</nav>', lists)  # fmt: skip
+    top = html('<nav class="top" aria-label="contents"><details><summary>Contents</summary>'
+               "<div>{}</div></details></nav>", lists)  # fmt: skip
+    return side, top
 
 
 def index_html(
     sections: list[Section], prov: dict, root: Path, wall_s: float, vs: list[Verdict], perf=None
 ) -> str:
-    """The text of ``index.html``: the verdicts ``vs`` with their definitions and criteria, the
-    performance table (``perf``), contents, provenance (folded), then every section."""
+    """The text of ``index.html``: the first screen (the verdicts beside the sections'
+    first-screen figures), the verdicts' definitions and criteria, the performance table
+    (``perf``), provenance (folded), then every section as a chapter; the navigation stays on
+    screen (:func:`_nav`)."""
     fails = failed_checks(sections)
     n_checks = sum(len(s.checks) for s in sections)
     dirty = " (with uncommitted changes)" if prov.get("git_dirty") is True else ""
+    figs = _first_screen_figures(sections, root)
+    side, top = _nav(sections, vs, perf)
     head = html(
-        "<h1>Does the paper hold? Reduced locked-inertia rolling-foot model vs MuJoCo</h1>"
-        "<p class='meta'>{} of {} regression checks pass · report run time {:.1f} s · git {}{} · "
-        "{} UTC · "
+        "<header id='top'><h1>Does the paper hold? Reduced locked-inertia rolling-foot model vs "
+        "MuJoCo</h1><p class='meta'>{} of {} regression checks pass · report run time {:.1f} s · "
+        "git {}{} · {} UTC · "
         '<a href="summary.md">summary.md</a> · <a href="provenance.json">provenance.json</a></p>'
-        "{}{}{}{}{}{}<details><summary>Provenance (git, packages, machine)</summary><pre>{}</pre>"
-        "</details>",
+        "</header>"
+        '<div class="first{}" id="first-screen"><div>{}</div>{}</div>'
+        "{}{}{}{}<details id='provenance'><summary>Provenance (git, packages, machine)</summary>"
+        "<pre>{}</pre></details>",
         n_checks - len(fails), n_checks, wall_s, str(prov.get("git_revision", ""))[:12], dirty,
-        str(prov.get("date_utc", "")), _verdict_table(vs), _first_screen_figures(sections, root),
+        str(prov.get("date_utc", "")), " with-fig" if figs else "", _verdict_table(vs),
+        html("<div>{}</div>", figs) if figs else "",
         html('<div id="definitions">{}</div>', md_to_html(DEFINITIONS)), _claims_table(),
-        _performance_table(perf), _toc(sections), json.dumps(prov, indent=1, default=str),
+        _performance_table(perf), side, json.dumps(prov, indent=1, default=str),
     )  # fmt: skip
-    body = join((_section(s, root) for s in sections), "\n")
+    body = join((_section(s, root, vs) for s in sections), "\n")
     return str(
         html(
             "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            "<meta name='report-layout' content='{}'>"
             "<title>Validation report</title><link rel='icon' href='data:,'>"
-            "<style>{}</style></head><body>{}\n{}</body></html>\n",
-            Markup(CSS), head, body,
+            "<style>{}</style></head><body>{}<div class='page'>{}\n{}</div></body></html>\n",
+            LAYOUT, Markup(CSS), top, head, body,
         )  # fmt: skip
     )

@@ -1,12 +1,21 @@
 """The HTML report in a real headless browser: Debian's ``chromium`` driven by Playwright (no
 browser download; ``.ci/run`` installs the package when it is missing).
 
-For the committed ``reports/index.html`` and for a freshly generated small report: every image
+For the committed ``reports/index.html``, a freshly generated small report and a page written
+from a synthetic run (every verdict, a first-screen figure, wide and long tables): every image
 and video loads, the console shows no error, every internal link (``#id``) has its target, every
 table's CSV link and every other relative link resolves to a file, and no element outside a
-scrolling box is wider than the 1400 px viewport. A screenshot of the first screen is saved (the
+scrolling box is wider than the viewport. A screenshot of the first screen is saved (the
 committed report's to ``build/screenshot_first_screen.png``, untracked: the suite leaves the
 checkout clean).
+
+A page of the chapters layout (``<meta name="report-layout">``, :data:`~validation.report.html.
+LAYOUT`) is also checked at a tablet's and a phone's viewport (:data:`VIEWPORTS`): no horizontal
+overflow at any of them; at 1400 x 900 the verdict table and the first-screen figure lie within
+the first screen; at each viewport the navigation is on screen after scrolling to the bottom;
+every data and check table is folded, its CSV link visible in the fold's summary, and opens when
+the summary is clicked. The fresh reports must have that layout; the committed report is checked
+against it once a snapshot has written it (an older page is checked at 1400 x 900 as before).
 """
 
 from __future__ import annotations
@@ -33,6 +42,8 @@ ARGS = [
     "--no-first-run",
 ]
 VIEWPORT = {"width": 1400, "height": 900}
+#: The viewports a page of the chapters layout is checked at: a laptop, a tablet, a phone.
+VIEWPORTS = (VIEWPORT, {"width": 800, "height": 1000}, {"width": 390, "height": 844})
 REPORTS = Path(__file__).resolve().parents[3] / "reports"
 
 if not CHROMIUM.exists() and os.environ.get("CI"):
@@ -104,8 +115,94 @@ _WIDE_JS = """() => {
 }"""
 
 
-def check_report(browser, base: str, root: Path, shot: Path) -> dict:
-    """Open ``base + index.html`` and assert what the module says; returns the counts."""
+_LAYOUT_JS = """() => (document.querySelector('meta[name=report-layout]') || {}).content || null"""
+
+_FIRST_SCREEN_JS = """() => {
+  const box = e => { const r = e.getBoundingClientRect();
+      return {top: r.top, bottom: r.bottom, left: r.left, right: r.right}; };
+  const fig = document.querySelector('#first-screen figure img');
+  return {h: innerHeight, w: innerWidth, y: scrollY, verdicts: box(document.getElementById('verdicts')),
+          figure: fig ? box(fig) : null};
+}"""
+
+_NAV_AT_BOTTOM_JS = """() => {
+  window.scrollTo(0, document.documentElement.scrollHeight);
+  const shown = [...document.querySelectorAll('nav')].filter(
+      n => getComputedStyle(n).display !== 'none' && n.getBoundingClientRect().height > 0);
+  return {y: scrollY, h: innerHeight, w: innerWidth, navs: shown.map(n => {
+      const r = n.getBoundingClientRect();
+      return {cls: n.className, top: r.top, bottom: r.bottom, left: r.left, right: r.right}; })};
+}"""
+
+_FOLDS_JS = """() => {
+  const folds = [...document.querySelectorAll('details.fold')];
+  return {
+    tables: document.querySelectorAll('table.tab').length,
+    folded: document.querySelectorAll('details.fold:not([open]) table.tab').length,
+    in_folds: document.querySelectorAll('details.fold table.tab').length,
+    data_folds_without_csv: folds.filter(d => !d.querySelector('h3[id$="-checks"]')
+        && !d.querySelector(':scope > summary a.csv')).map(d => d.id),
+  };
+}"""
+
+
+def _check_viewport(page, size: dict, *, layout: bool, figure: bool) -> None:
+    """At viewport ``size``: no horizontal overflow; for the chapters ``layout``, the first
+    screen (at 1400 x 900: the verdicts and, if ``figure``, the first-screen figure inside it)
+    and the navigation on screen at the bottom of the page."""
+    page.set_viewport_size(size)
+    page.evaluate("() => window.scrollTo(0, 0)")
+    wide = page.evaluate(_WIDE_JS)
+    assert wide["scroll_width"] <= wide["inner"], (size, wide)
+    assert not wide["wide"], (size, wide)
+    if not layout:
+        return
+    if size == VIEWPORT:
+        first = page.evaluate(_FIRST_SCREEN_JS)
+        v, fig = first["verdicts"], first["figure"]
+        assert first["y"] == 0 and 0 <= v["top"] and v["bottom"] <= first["h"], first
+        assert v["right"] <= first["w"], first
+        if figure:
+            assert fig is not None, "the first screen shows the summary figure"
+            assert 0 <= fig["top"] and fig["bottom"] <= first["h"], first
+            assert fig["right"] <= first["w"], first
+            beside, under = v["right"] <= fig["left"] + 1, v["bottom"] <= fig["top"] + 1
+            assert beside or under, f"the verdicts and the figure overlap: {first}"
+    nav = page.evaluate(_NAV_AT_BOTTOM_JS)
+    assert nav["y"] > 0, nav  # the page is taller than the viewport: it did scroll
+    assert len(nav["navs"]) == 1, nav  # one navigation shown: the sidebar or the top bar
+    r = nav["navs"][0]
+    assert 0 <= r["top"] < nav["h"] - 20 and r["bottom"] > r["top"] + 20, (size, nav)
+    assert 0 <= r["left"] and r["right"] <= nav["w"], (size, nav)
+
+
+def _check_folds(page) -> None:
+    """Every table folded behind a summary (the data tables' with their CSV link); clicking a
+    fold's summary (beside its link) opens it and shows its table."""
+    folds = page.evaluate(_FOLDS_JS)
+    assert folds["tables"] > 0 and folds["in_folds"] == folds["tables"], folds
+    assert not folds["data_folds_without_csv"], folds
+    fold_id = page.evaluate("() => document.querySelector('details.fold:not([open])').id")
+    closed = page.locator(f"details#{fold_id}")
+    table = closed.locator("table.tab")
+    assert not table.evaluate("t => t.checkVisibility()")  # folded: not shown
+    summary = closed.locator(":scope > summary")
+    summary.scroll_into_view_if_needed()
+    summary.click(position={"x": 4, "y": 6})  # on the fold's marker, not on the CSV link
+    assert closed.evaluate("d => d.open")
+    assert table.evaluate("t => t.checkVisibility()")
+    box = table.bounding_box()
+    assert box is not None and box["height"] > 0
+
+
+def check_report(
+    browser, base: str, root: Path, shot: Path, *, require_layout=False, figure=None
+) -> dict:
+    """Open ``base + index.html`` and assert what the module says; returns the counts.
+
+    ``require_layout``: the page must have the chapters layout. ``figure``: the first screen
+    must show a figure (True), need not (False), or must when the page has one (None).
+    """
     page = browser.new_page(viewport=VIEWPORT)
     errors: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -139,18 +236,25 @@ def check_report(browser, base: str, root: Path, shot: Path) -> dict:
     )
     assert n_csv == n_tables - n_checks_tables, "every data table links to its CSV"
 
-    wide = page.evaluate(_WIDE_JS)
-    assert wide["scroll_width"] <= wide["inner"], wide
-    assert not wide["wide"], wide
-
     verdict_rows = page.evaluate("() => document.querySelectorAll('#verdicts tr').length - 1")
     assert verdict_rows >= 7
+    layout = page.evaluate(_LAYOUT_JS) is not None
+    assert layout or not require_layout, "the page has the chapters layout (report-layout meta)"
+    if figure is None:
+        figure = page.evaluate("() => !!document.querySelector('#first-screen figure img')")
+    page.evaluate("() => window.scrollTo(0, 0)")
     shot.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(shot))
+    for size in VIEWPORTS if layout else (VIEWPORT,):
+        _check_viewport(page, size, layout=layout, figure=figure)
+    if layout:
+        page.set_viewport_size(VIEWPORT)
+        _check_folds(page)
     assert not errors, errors
     assert not failed, failed
     page.close()
-    return {"images": media["images"], "videos": media["videos"], "csv_links": n_csv}
+    return {"images": media["images"], "videos": media["videos"], "csv_links": n_csv,
+            "layout": layout}  # fmt: skip
 
 
 def test_committed_report_in_browser(browser, serve, tmp_path):
@@ -170,7 +274,69 @@ def test_fresh_small_report_in_browser(browser, serve, tmp_path):
     t0 = time.perf_counter()
     build_report(tmp_path, sections={"heel_to_toe", "robots", "models"}, readme=False)
     t1 = time.perf_counter()
-    res = check_report(browser, serve(tmp_path), tmp_path, tmp_path / "first_screen.png")
+    res = check_report(browser, serve(tmp_path), tmp_path, tmp_path / "first_screen.png",
+                       require_layout=True)  # fmt: skip
     print(
         f"small report: built in {t1 - t0:.1f} s, checked in {time.perf_counter() - t1:.1f} s: {res}"
     )
+
+
+def _synthetic_report(root: Path) -> None:
+    """A page written by the report's writer from the typed run the verdict tests use (every
+    verdict row, with its texts and numbers), a section per part a verdict links to, each with
+    a wide and a long table and its checks, and a first-screen figure of the summary figure's
+    size (946 x 709 px at 110 dpi)."""
+    import numpy as np
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from tests import verdict_results as vr
+    from validation.report.build import write_report
+    from validation.report.performance import performance
+    from validation.report.section import Section
+    from validation.report.verdicts import verdicts
+    from validation.results import Check
+
+    results = vr.run_like_the_report()
+    perf = performance(results)
+    keys = sorted({v.anchor for v in verdicts(results) if v.anchor} | {perf.anchor})
+    fig_dir = root / "figures"
+    fig_dir.mkdir(parents=True)
+    paths = []
+    for name in ("summary", "detail"):
+        fig = Figure(figsize=(946 / 110, 709 / 110), dpi=110)
+        ax = fig.add_subplot()
+        ax.barh(range(5), [3, 4, 2, 5, 1], color="tab:green")
+        ax.set_title(f"{name}: where each claim holds")
+        paths.append(fig_dir / f"{name}.png")
+        fig.savefig(paths[-1], dpi=110)
+    rng = np.random.default_rng(0)
+    wide = pd.DataFrame(rng.normal(size=(12, 30)), columns=[f"quantity_{i}_mm" for i in range(30)])
+    long = pd.DataFrame({"case": [f"case_{i}" for i in range(260)], "err_mm": rng.normal(size=260)})
+    text = f"A path longer than a phone: `validation/experiments/{'x' * 60}.py`. " + "Words. " * 40
+    sections = [
+        Section(k, f"Section {k}: a title long enough to wrap in the contents", text=text,
+                tables=[("wide table", wide), ("long table", long)],
+                figures=[("the detail figure", paths[1]), ("again", paths[1])],
+                checks=[Check(f"{k}: ok", 1.0, 2.0), Check(f"{k}: also ok", 0.5, 1.0)])
+        for k in keys
+    ]  # fmt: skip
+    sections.append(Section("boundaries", "Where each claim breaks", text=text,
+                            figures=[("summary", paths[0])], first_screen=("summary", paths[0]),
+                            checks=[Check("boundaries: ok", 1.0, 2.0)]))  # fmt: skip
+    prov = {"git_revision": "a" * 40, "git_dirty": False, "date_utc": "now", "platform": "p",
+            "cpu_count": 2, "python": "3", "packages": {},
+            "sources": {"paths": ["validation"], "sha256": "b" * 64, "files": 3, "dirty": False}}  # fmt: skip
+    write_report(sections, results, prov, root, 1.0)
+
+
+def test_synthetic_report_layout_in_browser(browser, serve, tmp_path):
+    """The chapters layout on every verdict row and a first-screen figure, at the three
+    viewports (no simulation: the page is written from the verdict tests' typed run)."""
+    t0 = time.perf_counter()
+    _synthetic_report(tmp_path)
+    t1 = time.perf_counter()
+    res = check_report(browser, serve(tmp_path), tmp_path, tmp_path / "first_screen.png",
+                       require_layout=True, figure=True)  # fmt: skip
+    print(f"synthetic report: written in {t1 - t0:.1f} s, checked in "
+          f"{time.perf_counter() - t1:.1f} s: {res}")  # fmt: skip
