@@ -4,18 +4,20 @@ browser download; ``.ci/run`` installs the package when it is missing).
 For the committed ``reports/index.html``, a freshly generated small report and a page written
 from a synthetic run (every verdict, a first-screen figure, wide and long tables): every image
 and video loads, the console shows no error, every internal link (``#id``) has its target, every
-table's CSV link and every other relative link resolves to a file, and no element outside a
+table's CSV link and every other relative link resolves to a file, and no element shown outside a
 scrolling box is wider than the viewport. A screenshot of the first screen is saved (the
 committed report's to ``build/screenshot_first_screen.png``, untracked: the suite leaves the
 checkout clean).
 
-A page of the chapters layout (``<meta name="report-layout">``, :data:`~validation.report.html.
-LAYOUT`) is also checked at a tablet's and a phone's viewport (:data:`VIEWPORTS`): no horizontal
-overflow at any of them; at 1400 x 900 the verdict table and the first-screen figure lie within
-the first screen; at each viewport the navigation is on screen after scrolling to the bottom;
-every data and check table is folded, its CSV link visible in the fold's summary, and opens when
-the summary is clicked. The fresh reports must have that layout; the committed report is checked
-against it once a snapshot has written it (an older page is checked at 1400 x 900 as before).
+A page of the chapters layout (``<meta name="report-layout">``,
+:data:`~validation.report.html.LAYOUT`) is also checked at a tablet's and a phone's viewport
+(:data:`VIEWPORTS`): no horizontal overflow at any of them; at 1400 x 900 the verdict table and
+the first-screen figure lie within the first screen; at each viewport the navigation is on
+screen after scrolling to the bottom; every data and check table is folded, its CSV link visible
+in the fold's summary, and opens when the summary is clicked; with every fold open the page
+still does not overflow. The fresh reports must have that layout; the committed report is
+checked against it once a snapshot has written it (an older page is checked at 1400 x 900 as
+before).
 """
 
 from __future__ import annotations
@@ -108,6 +110,7 @@ _WIDE_JS = """() => {
       const o = getComputedStyle(p).overflowX; if (o === 'auto' || o === 'scroll' || o === 'hidden')
       return true; } return false; };
   for (const e of document.body.querySelectorAll('*')) {
+    if (!e.checkVisibility()) continue;  // not shown (in a closed fold, display: none)
     const r = e.getBoundingClientRect();
     if ((r.right > w + 1 || r.width > w + 1) && !scrolls(e)) out.push(e.tagName + ' ' + r.width);
   }
@@ -178,7 +181,8 @@ def _check_viewport(page, size: dict, *, layout: bool, figure: bool) -> None:
 
 def _check_folds(page) -> None:
     """Every table folded behind a summary (the data tables' with their CSV link); clicking a
-    fold's summary (beside its link) opens it and shows its table."""
+    fold's summary (beside its link) opens it and shows its table; with every fold open, no
+    table widens the page at any viewport."""
     folds = page.evaluate(_FOLDS_JS)
     assert folds["tables"] > 0 and folds["in_folds"] == folds["tables"], folds
     assert not folds["data_folds_without_csv"], folds
@@ -193,6 +197,11 @@ def _check_folds(page) -> None:
     assert table.evaluate("t => t.checkVisibility()")
     box = table.bounding_box()
     assert box is not None and box["height"] > 0
+    page.evaluate("() => document.querySelectorAll('details').forEach(d => { d.open = true; })")
+    for size in VIEWPORTS:
+        page.set_viewport_size(size)
+        wide = page.evaluate(_WIDE_JS)
+        assert wide["scroll_width"] <= wide["inner"] and not wide["wide"], (size, "unfolded", wide)
 
 
 def check_report(
