@@ -105,15 +105,19 @@ _LINKS_JS = """() => [...document.querySelectorAll('a[href]')].map(a => ({
     href: a.getAttribute('href'), csv: a.classList.contains('csv')}))"""
 
 _WIDE_JS = """() => {
+  // every element shown outside a scrolling box: no wider than the viewport (an element not
+  // shown, in a closed fold or display: none, holds nothing shown; a scrolling box's content
+  // scrolls inside it)
   const w = window.innerWidth, out = [];
-  const scrolls = e => { for (let p = e.parentElement; p; p = p.parentElement) {
-      const o = getComputedStyle(p).overflowX; if (o === 'auto' || o === 'scroll' || o === 'hidden')
-      return true; } return false; };
-  for (const e of document.body.querySelectorAll('*')) {
-    if (!e.checkVisibility()) continue;  // not shown (in a closed fold, display: none)
+  const visit = e => {
+    if (!e.checkVisibility()) return;
     const r = e.getBoundingClientRect();
-    if ((r.right > w + 1 || r.width > w + 1) && !scrolls(e)) out.push(e.tagName + ' ' + r.width);
-  }
+    if (r.right > w + 1 || r.width > w + 1) out.push(e.tagName + ' ' + r.width);
+    const o = getComputedStyle(e).overflowX;
+    if (o === 'auto' || o === 'scroll' || o === 'hidden') return;
+    for (const c of e.children) visit(c);
+  };
+  for (const c of document.body.children) visit(c);
   return {scroll_width: document.documentElement.scrollWidth, inner: w, wide: out.slice(0, 10)};
 }"""
 
