@@ -51,6 +51,67 @@ def test_html_first_screen_links_and_escapes(tmp_path):
     assert "Speed of the fast path" not in page
 
 
+
+def test_html_chapters_fold_tables_and_link_figures(tmp_path):
+    """Each section a chapter naming the claims it decides; its tables and checks folded behind
+    summaries with the row count and (for data) the CSV link; a failing check's fold open;
+    figures linked to their files; the first-screen figure beside the verdicts; both navs."""
+    from html.parser import HTMLParser
+
+    from validation.report.html import LAYOUT
+
+    secs = _sections()
+    fig = tmp_path / "figures" / "f.png"
+    fig.parent.mkdir()
+    fig.write_bytes(b"")
+    secs[0].tables = [("locked inertia", pd.DataFrame({"x_mm": [1.0, 2.0]}))]
+    secs[0].figures = [("a figure", fig)]
+    secs[1].checks.append(Check("drops_section5: bad", 3.0, 2.0))
+    secs.append(Section("boundaries", "b", figures=[("summary", fig)], first_screen=("summary", fig)))
+    r = vr.run_like_the_report()
+    page = index_html(secs, {"git_revision": "x", "date_utc": "now"}, tmp_path, 1.0, verdicts(r),
+                      performance(r))  # fmt: skip
+
+    class Folds(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.stack, self.folds = [], {}
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if tag == "details" and "fold" in (a.get("class") or ""):
+                self.folds[a["id"]] = {"open": "open" in a, "summary": ""}
+                self.stack.append(a["id"])
+            if tag == "a" and self.stack and "csv" in (a.get("class") or ""):
+                self.folds[self.stack[-1]]["summary"] += f"[csv {a['href']}]"
+
+        def handle_endtag(self, tag):
+            if tag == "summary" and self.stack:
+                self.folds[self.stack[-1]]["summary"] += "[end]"
+            if tag == "details" and self.stack:
+                self.stack.pop()
+
+        def handle_data(self, data):
+            if self.stack and "[end]" not in self.folds[self.stack[-1]]["summary"]:
+                self.folds[self.stack[-1]]["summary"] += data
+
+    p = Folds()
+    p.feed(page)
+    data = p.folds["robots-table-0"]
+    assert not data["open"] and data["summary"].startswith("locked inertia 2 rows")
+    assert data["summary"].endswith("[csv data/robots_0.csv]data/robots_0.csv[end]")  # in it
+    checks = p.folds["robots-checks-table"]
+    assert not checks["open"] and checks["summary"] == "Checks: 1 of 1 pass 1 rows[end]"
+    assert p.folds["drops_section5-checks-table"]["open"]  # a failing check shows unfolded
+    assert f"<meta name='report-layout' content='{LAYOUT}'>" in page
+    assert '<section id="robots" class="chapter"><details open>' in page
+    assert "Decides: Eq. 2: locked inertia <span class='st holds'>holds</span>" in page
+    assert '<a class="zoom" href="figures/f.png"' in page
+    first = page[page.index('id="first-screen"'):page.index('id="definitions"')]
+    assert 'id="verdicts"' in first and 'class="lead"' in first and 'href="figures/f.png"' in first
+    assert page.count('<nav class="side" id="contents"') == 1 and page.count('<nav class="top"') == 1
+
+
 def test_markdown_first_screen(tmp_path):
     r = vr.run_like_the_report()
     vs = verdicts(r)
