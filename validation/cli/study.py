@@ -16,6 +16,10 @@ paper's hypotheses from its table (:mod:`validation.experiments.studies.error_bu
 and budget go to ``reports/studies/LABEL.parquet`` / ``.json`` (the label: the name, and the size
 if one is given); it exits with 1 if a check fails.
 
+``stability`` is a module study too (:mod:`validation.experiments.stability.study`): both
+models' stride maps, their fixed points, Floquet multipliers and push basins, stored at
+``reports/studies/stability.parquet`` with its provenance.
+
 A bundled study with a ``[report]`` table is stored (:mod:`validation.experiments.studies.store`): at full
 size its table goes to ``reports/studies/NAME.parquet`` with its provenance (commit, spec hash,
 code hash), where the report reads it. Without ``--resume`` or ``--overwrite`` such a study runs
@@ -318,5 +322,49 @@ def _section5_robustness(args) -> int:
     return 0
 
 
+def _stability(args) -> int:
+    """Both models' stride maps (:mod:`validation.experiments.stability.study`): fixed points,
+    Floquet multipliers and push basins, stored at ``reports/studies/stability.parquet`` (or
+    ``--out``) with their provenance; a fresh stored table is read and printed, not run again
+    (``--overwrite`` runs it again)."""
+    from datetime import UTC, datetime
+
+    from validation.experiments.stability.study import (
+        STORED_PATH,
+        StabilitySettings,
+        read_stored,
+        run_stability,
+        write_stored,
+    )
+    from validation.limits import check_writable_file
+
+    if args.size is not None:
+        raise ValueError(f"stability has one size (its StabilitySettings); got --size {args.size}")
+    out = Path(args.out) if args.out else STORED_PATH
+    check_writable_file(out, "--out")
+    say = lambda m: print(m, file=sys.stderr)  # noqa: E731
+    got = read_stored(out)
+    if got.table is None or args.overwrite:
+        started = datetime.now(UTC).isoformat(timespec="seconds")
+        write_stored(run_stability(StabilitySettings(), progress=say), out, started=started)
+        got = read_stored(out)
+    else:
+        say(f"{out}: stored at commit {got.meta.get('git_commit')}, read (--overwrite runs it)")
+    import numpy as np
+
+    t = got.table
+    for m in ("mujoco", "reduced"):
+        mu = got.rows(m, "multiplier")
+        mod = np.hypot(mu["value"], mu["im"]).to_numpy()
+        fp = got.rows(m, "fixed_point").set_index("name")["value"]
+        b = got.rows(m, "basin")
+        print(f"{m}: ||P(x*) - x*|| {fp['residual']:.3g}, max |multiplier| {mod.max():.3f}, "
+              "pushes survived (m/s) " + ", ".join(f"{r.name} {r.lo:.2f}"
+                                                   for r in b.itertuples()))  # fmt: skip
+    if args.json:
+        print(t.to_json(orient="records"))
+    return 0
+
+
 #: studies that are a module, not a study file: name -> runner(args)
-MODULE_STUDIES = {"section5_robustness": _section5_robustness}
+MODULE_STUDIES = {"section5_robustness": _section5_robustness, "stability": _stability}

@@ -64,12 +64,13 @@ def extra_parts() -> list[Part]:
     """The parts after the cases and the convergence study, in the report's order."""
     from ..experiments.arena.result import run_report_arena
     from ..experiments.bench import run_report_bench
+    from ..experiments.stability.study import read_stored as stored_stability
     from ..experiments.studies import bundled as studies
     from ..experiments.studies.claim_boundaries import where_claims_break
     from ..experiments.studies.stored_budget import stored_budget
     from ..experiments.walking.humanoid_results import run_humanoid_walking
     from ..experiments.walking.study_result import run_walking
-    from .sections import arena, bench, boundaries, error_budget, humanoids, walking
+    from .sections import arena, bench, boundaries, error_budget, humanoids, stability, walking
     from .sections import studies as study_sections
 
     def data(root: Path) -> Path:
@@ -97,6 +98,8 @@ def extra_parts() -> list[Part]:
         # the stored error-budget study over the five hypotheses: read and analysed, not walked
         Part("error_budget", lambda root, say: stored_budget(progress=say),
              error_budget.section),
+        # the stored stability study (both models' return maps): read, never walked here
+        Part("stability", lambda root, say: stored_stability(), stability.section),
         # the stored full-size boundary and sensitivity studies: read, re-run only when stale
         Part("boundaries", lambda root, say: where_claims_break(progress=say), boundaries.section),
     ]  # fmt: skip

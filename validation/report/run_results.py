@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from ..experiments.models import ModelsResult
     from ..experiments.robots import RobotsResult
     from ..experiments.section5 import DesignStudy
+    from ..experiments.stability.study import StoredStability
     from ..experiments.studies.bundled import (
         ImpactFidelityResult,
         RobustnessResult,
@@ -53,6 +54,8 @@ class RunResults:
     arena: ArenaResult | None = None
     #: the error budget over the paper's five hypotheses (the stored error_budget study)
     error_budget: StoredBudget | None = None
+    #: both models' stride maps: fixed points, multipliers, push basins (the stored study)
+    stability: StoredStability | None = None
     robots: RobotsResult | None = None
     models: ModelsResult | None = None
     #: section key -> error ("Type: text") of a part that raised

@@ -1,0 +1,92 @@
+"""The stability section's text follows the stored numbers: planted results (linear maps with known
+multipliers, basin edges set by hand) written as the study's stored table, read back and
+described; flipping a multiplier across the unit circle or a basin edge flips the words."""
+
+import numpy as np
+import pytest
+
+from validation.experiments.stability.floquet import BasinEdge, floquet_multipliers
+from validation.experiments.stability.study import (
+    ModelStability,
+    StabilityResult,
+    StabilitySettings,
+    read_stored,
+    write_stored,
+)
+from validation.report.sections.stability import model_numbers, section, stability_text
+
+
+def _model(lead: float, edges: dict) -> ModelStability:
+    A = np.diag([lead, 0.3, 0.2, 0.1, 0.05, 0.01])
+
+    def F(dX):
+        out = []
+        for x in np.asarray(dX, float):
+            seq = []
+            for _ in range(3):
+                x = A @ x
+                seq.append(x)
+            out.append(seq)
+        return np.array(out)
+
+    fl = floquet_multipliers(F, 6)
+    basin = {d: BasinEdge(v, v + 0.02, "bracketed", 8) for d, v in edges.items()}
+    return ModelStability(np.zeros(6), [0.01, 0.001], 1e-3, 0.85, 60.0, fl, basin, 1.0)
+
+
+EDGES = {"forward": 0.6, "backward": 0.4, "left": 0.3, "right": 0.5}
+
+
+def _stored(tmp_path, mujoco_lead, reduced_lead, reduced_edges=EDGES):
+    r = StabilityResult(
+        StabilitySettings(),
+        {"mujoco": _model(mujoco_lead, EDGES), "reduced": _model(reduced_lead, reduced_edges)},
+    )
+    path = write_stored(r, tmp_path / "stability.parquet")
+    return read_stored(path)
+
+
+def test_numbers_read_back_from_the_stored_table(tmp_path):
+    st = _stored(tmp_path, 0.7, 0.5)
+    n = model_numbers(st, "mujoco")
+    assert n["moduli"].max() == pytest.approx(0.7, abs=1e-6)
+    assert n["basin"]["left"][0] == pytest.approx(0.3)
+    assert n["converged"] and n["residual"] == pytest.approx(1e-3)
+    assert st.meta["settings"] == StabilitySettings().as_dict()
+
+
+def test_text_flips_with_the_multipliers(tmp_path):
+    agree = stability_text(_stored(tmp_path, 0.7, 0.5))
+    assert "Both stride maps are stable" in agree and "faster" in agree
+    disagree = stability_text(_stored(tmp_path, 0.7, 1.2))
+    assert "The two disagree" in disagree and "reduced walker's unstable" in disagree
+    assert "slower" in disagree
+    both_unstable = stability_text(_stored(tmp_path, 1.3, 1.2))
+    assert "Both stride maps are unstable" in both_unstable
+
+
+def test_text_flips_with_the_basins(tmp_path):
+    small = {d: v / 2 for d, v in EDGES.items()}
+    pessimistic = stability_text(_stored(tmp_path, 0.7, 0.5, small))
+    assert "more pessimistic" in pessimistic and "(the same)" in pessimistic
+    moved = dict(EDGES, left=0.9, right=0.1)
+    txt = stability_text(_stored(tmp_path, 0.7, 0.5, moved))
+    assert "misplaces the robot's weak side" in txt
+    assert "right 0.10" in txt
+
+
+def test_stale_or_missing_table_is_stated_not_run(tmp_path):
+    assert "Not run" in stability_text(read_stored(tmp_path / "none.parquet"))
+    path = write_stored(StabilityResult(StabilitySettings(survive_steps=3),
+                                        {"mujoco": _model(0.7, EDGES),
+                                         "reduced": _model(0.5, EDGES)}),
+                        tmp_path / "stability.parquet")  # fmt: skip
+    st = read_stored(path)
+    assert st.table is None and "other settings" in st.missing
+    assert "Not run" in stability_text(st)
+
+
+def test_section_draws_its_figure(tmp_path):
+    sec = section(_stored(tmp_path, 0.7, 0.5), tmp_path)
+    assert sec.key == "stability" and (tmp_path / "stability.png").is_file()
+    assert len(sec.tables) == 4
