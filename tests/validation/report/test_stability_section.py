@@ -16,7 +16,7 @@ from validation.experiments.stability.study import (
 from validation.report.sections.stability import model_numbers, section, stability_text
 
 
-def _model(lead: float, edges: dict) -> ModelStability:
+def _model(lead: float, edges: dict, settle=(0.01, 0.001)) -> ModelStability:
     A = np.diag([lead, 0.3, 0.2, 0.1, 0.05, 0.01])
 
     def F(dX):
@@ -31,7 +31,7 @@ def _model(lead: float, edges: dict) -> ModelStability:
 
     fl = floquet_multipliers(F, 6)
     basin = {d: BasinEdge(v, v + 0.02, "bracketed", 8) for d, v in edges.items()}
-    return ModelStability(np.zeros(6), [0.01, 0.001], 1e-3, 0.85, 60.0, fl, basin, 1.0)
+    return ModelStability(np.zeros(6), list(settle), 1e-3, 0.85, 60.0, fl, basin, 1.0)
 
 
 EDGES = {"forward": 0.6, "backward": 0.4, "left": 0.3, "right": 0.5}
@@ -90,3 +90,30 @@ def test_section_draws_its_figure(tmp_path):
     sec = section(_stored(tmp_path, 0.7, 0.5), tmp_path)
     assert sec.key == "stability" and (tmp_path / "stability.png").is_file()
     assert len(sec.tables) == 4
+
+
+def test_cli_reads_a_fresh_stored_table_without_running(tmp_path, capsys, monkeypatch):
+    from validation.cli import main
+    from validation.experiments.stability import study
+
+    st = _stored(tmp_path, 0.7, 1.2)
+
+    def never(*a, **k):
+        raise AssertionError("a fresh stored table must not be run again")
+
+    monkeypatch.setattr(study, "run_stability", never)
+    assert main(["study", "stability", "--out", str(st.path)]) == 0
+    out = capsys.readouterr().out
+    assert "mujoco:" in out and "max |multiplier| 0.700" in out
+    assert "reduced:" in out and "max |multiplier| 1.200" in out and "left 0.30" in out
+
+
+def test_a_settling_slower_than_the_multipliers_is_said(tmp_path):
+    slow = list(0.1 * 0.95 ** np.arange(12))
+    fast = list(0.1 * 0.6 ** np.arange(12))
+    for settle, said in ((slow, True), (fast, False)):
+        r = StabilityResult(StabilitySettings(), {"mujoco": _model(0.7, EDGES, settle),
+                                                  "reduced": _model(0.5, EDGES)})  # fmt: skip
+        txt = stability_text(read_stored(write_stored(r, tmp_path / "stability.parquet")))
+        assert ("decays slower than the largest multiplier for the MuJoCo biped" in txt) is said
+        assert "settling decay per stride 0.95" in txt or not said
