@@ -117,3 +117,18 @@ def test_a_settling_slower_than_the_multipliers_is_said(tmp_path):
         txt = stability_text(read_stored(write_stored(r, tmp_path / "stability.parquet")))
         assert ("decays slower than the largest multiplier for the MuJoCo biped" in txt) is said
         assert "settling decay per stride 0.95" in txt or not said
+
+
+def test_an_unconverged_check_is_said_with_its_sizes(tmp_path):
+    def noisy(dX):
+        rng = np.random.default_rng(1)
+        return 0.5 * np.asarray(dX)[:, None, :] + rng.normal(scale=1e-3, size=(len(dX), 1, 6))
+
+    m = _model(0.7, EDGES)
+    bad = ModelStability(m.x_star, m.settle_residual, m.fixed_point_residual, m.stride_s,
+                         m.mass_kg, floquet_multipliers(noisy, 6), m.basin, 1.0)  # fmt: skip
+    assert not bad.floquet.converged
+    r = StabilityResult(StabilitySettings(), {"mujoco": bad, "reduced": _model(0.5, EDGES)})
+    txt = stability_text(read_stored(write_stored(r, tmp_path / "stability.parquet")))
+    assert "did not converge" in txt and "max |λ| per size 0.01:" in txt
+    assert "not a converged number" in txt

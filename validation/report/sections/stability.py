@@ -42,6 +42,9 @@ def model_numbers(st: StoredStability, model: str) -> dict:
         "converged": fit["status"] == "converged",
         "tol": float(fit["lo"]),
         "fit_residual": float(fit["value"]),
+        "max_by_eps": {
+            float(r["value"]): float(r["hi"]) for _, r in eps[eps["name"] == "eps"].iterrows()
+        },
         "moduli": np.hypot(mu["value"], mu["im"]).to_numpy(float),
         "lead": complex(mu["value"].iloc[0], mu["im"].iloc[0]) if len(mu) else complex("nan"),
         "one_stride_max": float(np.hypot(one["value"], one["im"]).max()) if len(one) else np.nan,
@@ -71,9 +74,10 @@ def stability_text(st: StoredStability) -> str:
     parts = []
     for m, (words, _) in MODEL_WORDS.items():
         x = n[m]
+        by = ", ".join(f"{e:g}: {v:.3f}" for e, v in x["max_by_eps"].items())
         conv = ("converged" if x["converged"] else
                 f"did not converge (no two sizes within {x['tol']:g}; the size of the smallest "
-                "change is used)")  # fmt: skip
+                f"change is used; max |λ| per size {by})")  # fmt: skip
         parts.append(
             f"**{words}**: stride {x['stride_s']:.3f} s, ||P(x*) − x*|| = {x['residual']:.2g} "
             f"(last settling stride {x['settle_last']:.2g}, settling decay per stride "
