@@ -111,6 +111,12 @@ def test_cli_reads_a_fresh_stored_table_without_running(tmp_path, capsys, monkey
 def test_a_settling_slower_than_the_multipliers_is_said(tmp_path):
     slow = list(0.1 * 0.95 ** np.arange(12))
     fast = list(0.1 * 0.6 ** np.arange(12))
+    wander = list(0.01 * 1.2 ** np.arange(12))
+    r = StabilityResult(StabilitySettings(), {"mujoco": _model(0.7, EDGES, wander),
+                                              "reduced": _model(0.5, EDGES)})  # fmt: skip
+    txt = stability_text(read_stored(write_stored(r, tmp_path / "stability.parquet")))
+    assert "settling residuals of the MuJoCo biped do not decay" in txt
+    assert "decays slower than the largest multiplier" not in txt
     for settle, said in ((slow, True), (fast, False)):
         r = StabilityResult(StabilitySettings(), {"mujoco": _model(0.7, EDGES, settle),
                                                   "reduced": _model(0.5, EDGES)})  # fmt: skip
@@ -131,4 +137,5 @@ def test_an_unconverged_check_is_said_with_its_sizes(tmp_path):
     r = StabilityResult(StabilitySettings(), {"mujoco": bad, "reduced": _model(0.5, EDGES)})
     txt = stability_text(read_stored(write_stored(r, tmp_path / "stability.parquet")))
     assert "did not converge" in txt and "max |λ| per size 0.01:" in txt
-    assert "not a converged number" in txt
+    assert "Stability by multipliers is not decided" in txt
+    assert "The two disagree" not in txt and "Both stride maps" not in txt

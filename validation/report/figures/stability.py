@@ -29,6 +29,9 @@ def stability_figure(table: pd.DataFrame) -> Figure:
     ax.axvline(0, color="0.85", lw=0.8)
     for m, (words, col) in MODEL_WORDS.items():
         mu = table[(table["model"] == m) & (table["kind"] == "multiplier")]
+        fit = table[(table["model"] == m) & (table["kind"] == "eps") & (table["name"] == "fit")]
+        if len(fit) and (fit["status"] == "not_converged").any():
+            words = f"{words}: size check not converged"
         if len(mu):
             ax.scatter(mu["value"], mu["im"], s=36, color=col, label=words,
                        marker="o" if m == "mujoco" else "x", zorder=3)  # fmt: skip

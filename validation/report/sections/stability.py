@@ -90,34 +90,63 @@ def stability_text(st: StoredStability) -> str:
         )
     mj, rd = n["mujoco"], n["reduced"]
     stable = {m: bool(n[m]["moduli"].max() < 1.0) for m in n}
-    trust = mj["converged"] and rd["converged"]
-    if stable["mujoco"] == stable["reduced"]:
-        verdict = (f"Both stride maps are {'stable' if stable['mujoco'] else 'unstable'} "
-                   "(max |λ| " + ("below" if stable["mujoco"] else "above") + " 1): on this "
-                   "point the reduced model agrees with MuJoCo about whether the gait is stable")  # fmt: skip
+    undecided = [m for m in n if not n[m]["converged"]]
+    if undecided:
+        verdict = (
+            "Stability by multipliers is not decided: the perturbation-size check of the "
+            + " and the ".join(MODEL_WORDS[m][0] for m in undecided)
+            + " did not converge (max |λ| from "
+            + "; ".join(
+                f"{min(n[m]['max_by_eps'].values()):.2f} to "
+                f"{max(n[m]['max_by_eps'].values()):.2f} over the sizes"
+                for m in undecided
+            )
+            + "), so whether the reduced model agrees with MuJoCo about the gait's stability "
+            "rests on the push basins below"
+        )
+        bad_fit = [m for m in undecided if n[m]["fit_residual"] > 0.1]
+        if bad_fit:
+            verdict += (
+                ". The fitted map leaves "
+                + ", ".join(f"{100 * n[m]['fit_residual']:.0f} %" for m in bad_fit)
+                + " of the later strides' response unexplained ("
+                + " and the ".join(MODEL_WORDS[m][0] for m in bad_fit)
+                + "): the six section coordinates do not carry that map as a smooth function "
+                "at these sizes"
+            )
+        rate = ""
     else:
-        s_m = "stable" if stable["mujoco"] else "unstable"
-        s_r = "stable" if stable["reduced"] else "unstable"
-        verdict = (f"The two disagree: MuJoCo's stride map is {s_m}, the reduced walker's "
-                   f"{s_r}: a walk the reduced model predicts does not carry its stability to "
-                   "the robot")  # fmt: skip
-    ratio = rd["moduli"].max() / mj["moduli"].max()
-    rate = (f"; the reduced walker's slowest mode decays {'faster' if ratio < 1 else 'slower'} "
-            f"(max |λ| ratio reduced / MuJoCo {ratio:.2f})")  # fmt: skip
-    if not trust:
-        rate += (". The multipliers of a model whose size check did not converge are an "
-                 "estimate at the size of the smallest change, not a converged number")  # fmt: skip
-    slow = [
-        MODEL_WORDS[m][0]
-        for m in n
-        if np.isfinite(n[m]["settle_ratio"]) and n[m]["settle_ratio"] > n[m]["moduli"].max() + 0.05
-    ]
+        if stable["mujoco"] == stable["reduced"]:
+            verdict = (f"Both stride maps are {'stable' if stable['mujoco'] else 'unstable'} "
+                       "(max |λ| " + ("below" if stable["mujoco"] else "above") + " 1): on "
+                       "this point the reduced model agrees with MuJoCo about whether the gait "
+                       "is stable")  # fmt: skip
+        else:
+            s_m = "stable" if stable["mujoco"] else "unstable"
+            s_r = "stable" if stable["reduced"] else "unstable"
+            verdict = (f"The two disagree: MuJoCo's stride map is {s_m}, the reduced walker's "
+                       f"{s_r}: a walk the reduced model predicts does not carry its stability "
+                       "to the robot")  # fmt: skip
+        ratio = rd["moduli"].max() / mj["moduli"].max()
+        rate = (f"; the reduced walker's slowest mode decays {'faster' if ratio < 1 else 'slower'}"
+                f" (max |λ| ratio reduced / MuJoCo {ratio:.2f})")  # fmt: skip
+    fin = {m: n[m]["settle_ratio"] for m in n if np.isfinite(n[m]["settle_ratio"])}
+    slow = [MODEL_WORDS[m][0] for m, r in fin.items()
+            if r < 1.0 and n[m]["converged"] and r > n[m]["moduli"].max() + 0.05]  # fmt: skip
     if slow:
         rate += (
             ". The settling walk decays slower than the largest multiplier for the "
             + " and the ".join(slow)
             + ": a slower mode than the rigid velocity changes excite (a configuration "
             "the section holds, or the walk's own drift)"
+        )
+    wander = [MODEL_WORDS[m][0] for m, r in fin.items() if r >= 1.0]
+    if wander:
+        rate += (
+            ". The settling residuals of the "
+            + " and the ".join(wander)
+            + " do not decay over the last strides: the walk wanders at the level of its "
+            "residual rather than converging onto one fixed point"
         )
     dirs = [d for d in mj["basin"] if d in rd["basin"]]
     smaller = [d for d in dirs if rd["basin"][d][0] < mj["basin"][d][0]]
