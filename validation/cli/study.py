@@ -341,9 +341,13 @@ def _stability(args) -> int:
     if args.size is not None:
         raise ValueError(f"stability has one size (its StabilitySettings); got --size {args.size}")
     out = Path(args.out) if args.out else STORED_PATH
+    got = read_stored(out)
+    if args.check:
+        print(f"stability: {StabilitySettings()}; stored table {out}: "
+              + ("fresh" if got.table is not None else got.missing) + "; nothing run")  # fmt: skip
+        return 0
     check_writable_file(out, "--out")
     say = lambda m: print(m, file=sys.stderr)  # noqa: E731
-    got = read_stored(out)
     if got.table is None or args.overwrite:
         started = datetime.now(UTC).isoformat(timespec="seconds")
         write_stored(run_stability(StabilitySettings(), progress=say), out, started=started)

@@ -106,6 +106,8 @@ def test_cli_reads_a_fresh_stored_table_without_running(tmp_path, capsys, monkey
     out = capsys.readouterr().out
     assert "mujoco:" in out and "max |multiplier| 0.700" in out
     assert "reduced:" in out and "max |multiplier| 1.200" in out and "left 0.30" in out
+    assert main(["study", "stability", "--check", "--out", str(st.path)]) == 0
+    assert "fresh; nothing run" in capsys.readouterr().out
 
 
 def test_a_settling_slower_than_the_multipliers_is_said(tmp_path):
