@@ -274,7 +274,7 @@ def test_committed_report_in_browser(browser, serve, tmp_path):
     assert (REPORTS / "index.html").exists(), "the report is committed (make snapshot writes it)"
     t0 = time.perf_counter()
     shot = tmp_path / "screenshot_first_screen.png"
-    res = check_report(browser, serve(REPORTS), REPORTS, shot)
+    res = check_report(browser, serve(REPORTS), REPORTS, shot, require_layout=True, figure=True)
     keep = REPORTS.parent / "build"
     keep.mkdir(exist_ok=True)
     shutil.copy(shot, keep / "screenshot_first_screen.png")
