@@ -208,14 +208,18 @@ def test_bundled_stored_studies_declare_their_claim_and_bound():
 def test_committed_tables_are_fresh_and_state_five_crossings_with_intervals():
     """What ``testbed report`` reads: every bundled stored study's committed table is that of its
     study file (nothing re-runs), and at least five claims get a crossing with an interval."""
-    from validation.experiments.studies.claim_boundaries import claim_boundary
+    from validation.experiments.studies.claim_boundaries import claim_boundary, claim_contour
     from validation.experiments.studies.store import read_stored, stored_studies
 
     crossed = set()
     for n in stored_studies():
         got = read_stored(load_study(n))  # StaleTable if the study file changed since it ran
         assert got.evaluated == 0
-        if got.study.boundary is not None:
+        if got.study.boundary is not None and got.study.boundary.second is not None:
+            c = claim_contour(got)
+            assert c.checks.passed, [x for x in c.checks if not x.passed]
+            assert len(c.contour) > 0 or c.status is not Status.CROSSING
+        elif got.study.boundary is not None:
             b = claim_boundary(got)
             assert b.checks.passed, [c for c in b.checks if not c.passed]
             for c in b.crossings:
@@ -546,3 +550,100 @@ def test_sobol_intervals_are_the_same_at_every_analysis_of_seed_0():
     pars = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
     one, two = (sobol(serial(f), pars, n=32, seed=0) for _ in range(2))
     pd.testing.assert_frame_equal(one.indices, two.indices)
+
+
+# ----------------------------------------------------------------------------------------------
+# two-parameter studies: the contour as the report states it
+# ----------------------------------------------------------------------------------------------
+
+STUDY_2D = synthetic_boundary_study(
+    "syn_contour",
+    range_=(0.05, 0.45),
+    extra='second = {parameter = "validation.torso_com_height_m", range = [0.0, 0.1], '
+    'xtol = 0.02}\n[report]\nclaim = "prediction"\nbound_reason = "a synthetic bound"\n',
+)
+
+
+def _contour(study, offset=0.0):
+    """The synthetic error ``5 + 30 (leg share + torso height - 0.2) + offset`` (ms) over both
+    parameters: the 5 ms contour is the line ``leg share = 0.2 - torso height``."""
+    from validation.experiments.studies.boundary import find_contour
+
+    def f(xy, seed):
+        x, y = xy
+        e = np.random.default_rng([seed, 5]).normal(0, 0.5)
+        return max(5.0 + 30 * (x + y - 0.2) + offset + e, 0.1)
+
+    b = study.boundary
+    return find_contour(serial(f), (b.range, b.second[1]), bound=b.bound, tol=(b.xtol, b.second[2]),
+                        repeats=10, names=(b.parameter, b.second[0]))  # fmt: skip
+
+
+def test_claim_contour_states_the_crossing_at_both_ends_of_the_second_parameter(tmp_path):
+    """The line leg share = 0.2 - torso height: at torso height 0 the claim breaks above leg
+    share ~0.2, at 0.1 above ~0.1; breaking and holding everywhere are said as such; the
+    checks pass, and a band collapsed to a point fails its check."""
+    from validation.experiments.studies.claim_boundaries import claim_contour
+    from validation.report.sections.boundaries import contour_sentence
+
+    study = load_study(_write(tmp_path, STUDY_2D, "syn_contour.toml"))
+    c = claim_contour(_stored(_contour(study), study))
+    assert c.status is Status.CROSSING and c.checks.passed, [x for x in c.checks if not x.passed]
+    k = c.crossings_along_first()
+    heights = k["validation.torso_com_height_m"]
+    assert heights.max() - heights.min() >= 0.05  # the contour spans the second parameter
+    for y in (heights.min(), heights.max()):
+        row = k[k["validation.torso_com_height_m"] == y].iloc[0]
+        assert abs(row["validation.leg_share"] - (0.2 - y)) <= c.tol[0]
+        assert c.breaks_below_first(float(y)) is False  # the error grows with the leg share
+    s = contour_sentence(c)
+    lo = k["validation.torso_com_height_m"].min()
+    first = k[k["validation.torso_com_height_m"] == lo].iloc[0]
+    assert (f"for the legs' share of the total mass above **{100 * first['validation.leg_share']:.3g} %**"
+            in s), s  # fmt: skip
+    assert f"The contour crosses {len(c.contour)} cell edges" in s
+    worse = claim_contour(_stored(_contour(study, offset=50.0), study))
+    assert worse.status is Status.BREAKS_EVERYWHERE and "breaks over the whole of" in (
+        contour_sentence(worse))
+    better = claim_contour(_stored(_contour(study, offset=-50.0), study))
+    assert better.status is Status.HOLDS_EVERYWHERE and "holds over the whole of" in (
+        contour_sentence(better))
+    flat = dataclasses.replace(c.result, contour=c.contour.assign(**{
+        "validation.leg_share_low": c.contour["validation.leg_share"],
+        "validation.leg_share_high": c.contour["validation.leg_share"],
+        "validation.torso_com_height_m_low": c.contour["validation.torso_com_height_m"],
+        "validation.torso_com_height_m_high": c.contour["validation.torso_com_height_m"]}))  # fmt: skip
+    assert not claim_contour(_stored(flat, study)).checks.interval_not_collapsed.passed
+    with pytest.raises(ValueError, match="a two-parameter"):
+        claim_contour(_stored(_synthetic(load_study(_write(tmp_path))), study))
+
+
+def test_section_shows_a_contour_with_its_map_and_table(tmp_path):
+    from validation.experiments.studies.claim_boundaries import (
+        ClaimBoundaries,
+        claim_boundary,
+        claim_contour,
+    )
+    from validation.report.sections.boundaries import section
+
+    one = load_study(_write(tmp_path))
+    two = load_study(_write(tmp_path, STUDY_2D, "syn_contour.toml"))
+    b = claim_boundary(_stored(_synthetic(one), one))
+    c = claim_contour(_stored(_contour(two), two))
+    res = ClaimBoundaries(boundaries=(b,), sensitivities=(), errors={}, wall_s=0.0,
+                          contours=(c,))  # fmt: skip
+    sec = section(res, tmp_path / "fig")
+    assert "over two parameters** (`syn_contour`)" in sec.text
+    assert "Over the 2 boundary studies" in sec.text
+    assert res.evaluations == b.evaluations + c.evaluations
+    cap, path = next(f for f in sec.figures if "syn_contour" in str(f[1]))
+    assert path.stat().st_size > 20_000 and "the contour where it crosses the bound" in cap
+    from validation.report.figures.boundaries import contour_map
+
+    fig = contour_map(c, two)
+    fig_labels = [a.get_xlabel() for a in fig.axes] + [a.get_ylabel() for a in fig.axes]
+    assert "the legs' share of the total mass [%]" in fig_labels
+    assert any(lab.startswith("error") and "[ms]" in lab for lab in fig_labels)  # colour bar
+    name, table = next(t for t in sec.tables if t[0].startswith("contour of syn_contour"))
+    assert len(table) == len(c.contour)
+    assert {x.name for x in c.checks} <= {x.name for x in sec.checks}

@@ -1,7 +1,8 @@
 """Where each claim breaks, as typed results: the stored boundary and sensitivity studies
-(:mod:`.store`), one :class:`ClaimBoundary` per boundary study and one :class:`ClaimSensitivity`
-per sensitivity study, gathered in :class:`ClaimBoundaries` (the report's part
-``boundaries``, read by attribute).
+(:mod:`.store`), one :class:`ClaimBoundary` per one-parameter boundary study, one
+:class:`ClaimContour` per two-parameter one (its contour, cell by cell) and one
+:class:`ClaimSensitivity` per sensitivity study, gathered in :class:`ClaimBoundaries` (the
+report's part ``boundaries``, read by attribute).
 
 Each result keeps what the report states: the claim the study tests (its file's ``[report]``
 table), the parameter and its range, the bound declared in the study file and its reason, the
@@ -13,9 +14,10 @@ Checks, two-sided where a collapse would mean a broken comparison (:class:`Bound
 search resolved every crossing to its ``xtol``; the interval is not a point (the repeats differ:
 a collapsed interval would be repeats that perturb nothing); the smallest mean error over the
 range is at least 1 % of the bound (an error near zero everywhere would be the model compared
-with itself). For a sensitivity study: no sample failed and the first-order indices sum to at
-most 1.2 (Sobol's first-order indices sum to at most 1 up to sampling error; much more is a
-broken estimator).
+with itself). A contour (:class:`ContourChecks`): its finest cell within each axis's resolution,
+its widest band along a cell edge not a point, the same floor. For a sensitivity study: no
+sample failed and the first-order indices sum to at most 1.2 (Sobol's first-order indices sum
+to at most 1 up to sampling error; much more is a broken estimator).
 """
 
 from __future__ import annotations
@@ -35,11 +37,14 @@ from .store import StoredStudy, load_or_run, stored_studies
 
 __all__ = [
     "BoundaryChecks",
+    "ContourChecks",
     "ClaimBoundary",
+    "ClaimContour",
     "ClaimBoundaries",
     "ClaimSensitivity",
     "SensitivityChecks",
     "claim_boundary",
+    "claim_contour",
     "claim_sensitivity",
     "holding_segments",
     "where_claims_break",
@@ -53,6 +58,16 @@ class BoundaryChecks(CheckSet):
     #: the widest interval has a width (repeats that differ)
     interval_not_collapsed: Check | None
     #: the smallest mean error over the range, against 1 % of the bound
+    error_floor: Check | None
+
+
+@dataclass(frozen=True)
+class ContourChecks(CheckSet):
+    #: the finest cell at most each axis's resolution
+    resolved: tuple[Check, Check]
+    #: the widest band along a cell edge has a width (repeats that differ)
+    interval_not_collapsed: Check | None
+    #: the smallest mean error over the two ranges, against 1 % of the bound
     error_floor: Check | None
 
 
@@ -133,6 +148,64 @@ class ClaimBoundary:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
+class ClaimContour:
+    """One two-parameter boundary study's result, as the report states it: the contour where
+    the claim's error crosses its bound, one row per crossing on a cell edge (``contour``: both
+    parameters, the band's ends along the edge, the edge's axis), and which side breaks."""
+
+    claim: str
+    study: str
+    description: str
+    parameters: tuple[str, str]
+    ranges: tuple[tuple[float, float], tuple[float, float]]
+    metric: str
+    bound: Bound
+    bound_reason: str
+    criterion: str
+    probability: float
+    level: float
+    tol: tuple[float, float]
+    cell: tuple[float, float]
+    repeats: int
+    status: Status
+    message: str
+    contour: pd.DataFrame = field(repr=False)
+    #: the evaluated points (both parameters, mean, breaks) and the search's cost against a grid
+    points: pd.DataFrame = field(repr=False)
+    evaluations: int
+    grid_evaluations: int
+    grid_points: int
+    failures: pd.DataFrame = field(repr=False)
+    stored: StoredStudy = field(repr=False)
+    checks: ContourChecks
+
+    @property
+    def result(self) -> ContourResult:
+        return self.stored.result
+
+    @property
+    def grid_ratio(self) -> float:
+        return self.grid_evaluations / self.evaluations
+
+    def crossings_along_first(self) -> pd.DataFrame:
+        """The contour's crossings on edges along the first parameter (at a fixed value of the
+        second), sorted by the second then the first."""
+        a, b = self.parameters
+        k = self.contour[self.contour["edge_axis"] == a]
+        return k.sort_values([b, a]).reset_index(drop=True)
+
+    def breaks_below_first(self, at: float) -> bool | None:
+        """Whether, at the evaluated value of the second parameter nearest ``at``, the claim
+        breaks at the smallest evaluated value of the first (``None`` without points)."""
+        a, b = self.parameters
+        pts = self.points
+        if pts is None or not len(pts):
+            return None
+        near = pts.loc[(pts[b] - at).abs() == (pts[b] - at).abs().min()]
+        return bool(near.sort_values(a)["breaks"].iloc[0])
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
 class ClaimSensitivity:
     """One sensitivity study's indices, as the report states them."""
 
@@ -163,6 +236,8 @@ class ClaimBoundaries:
     #: study name -> error of a study that could not be read or run
     errors: dict
     wall_s: float
+    #: the two-parameter boundary studies
+    contours: tuple[ClaimContour, ...] = ()
 
     def for_claim(self, claim: str) -> tuple[ClaimBoundary, ...]:
         """The boundary studies of ``claim`` (a key of the report's claims)."""
@@ -175,15 +250,18 @@ class ClaimBoundaries:
 
     @property
     def evaluations(self) -> int:
-        return sum(b.evaluations for b in self.boundaries)
+        """The repeat evaluations of every boundary search, one- and two-parameter."""
+        return sum(b.evaluations for b in (*self.boundaries, *self.contours))
 
     @property
     def grid_evaluations(self) -> int:
-        return sum(b.grid_evaluations for b in self.boundaries)
+        """What uniform grids at the same resolutions would have used."""
+        return sum(b.grid_evaluations for b in (*self.boundaries, *self.contours))
 
     @property
     def checks(self) -> tuple[Check, ...]:
         out = [c for b in self.boundaries for c in b.checks]
+        out += [c for b in self.contours for c in b.checks]
         out += [c for s in self.sensitivities for c in s.checks]
         out += [Check(f"boundaries: study {n} ran", 0.0, 1.0, ">=") for n in self.errors]
         return tuple(out)
@@ -236,6 +314,42 @@ def claim_boundary(stored: StoredStudy) -> ClaimBoundary:
     )  # fmt: skip
 
 
+def _contour_checks(name: str, r: ContourResult) -> ContourChecks:
+    k = f"boundaries: {name}"
+    resolved = tuple(Check(f"{k}: finest cell along {p}", float(c), float(t) * (1 + 1e-9), "<=")
+                     for p, c, t in zip(r.parameters, r.cell, r.tol, strict=True))  # fmt: skip
+    widest = None
+    if len(r.contour):
+        widths = [max(row[f"{p}_high"] - row[f"{p}_low"] for p in r.parameters)
+                  for _, row in r.contour.iterrows()]  # fmt: skip
+        span = min(hi - lo for lo, hi in r.ranges)
+        widest = Check(f"{k}: widest band along a cell edge", float(max(widths)), 1e-9 * span,
+                       ">=")  # fmt: skip
+    floor = None
+    if r.criterion == "mean" and "min_mean" in r.extremes:
+        floor = Check(f"{k}: smallest mean error over the ranges",
+                      float(r.extremes["min_mean"]), 0.01 * abs(r.bound.value), ">=")  # fmt: skip
+    return ContourChecks(resolved=resolved, interval_not_collapsed=widest, error_floor=floor)
+
+
+def claim_contour(stored: StoredStudy) -> ClaimContour:
+    """The typed result of a stored two-parameter boundary study (a contour)."""
+    study, r = stored.study, stored.result
+    if not isinstance(r, ContourResult):
+        raise ValueError(f"study {study.label!r}: a two-parameter (contour) result is expected, "
+                         f"got {type(r).__name__}")  # fmt: skip
+    return ClaimContour(
+        claim=study.report.claim, study=study.name, description=study.description,
+        parameters=tuple(r.parameters), ranges=tuple(tuple(x) for x in r.ranges),
+        metric=study.boundary.metric, bound=r.bound, bound_reason=study.report.bound_reason,
+        criterion=r.criterion, probability=r.probability, level=r.level, tol=tuple(r.tol),
+        cell=tuple(r.cell), repeats=r.repeats, status=r.status, message=r.message,
+        contour=r.contour, points=r.points, evaluations=r.evaluations,
+        grid_evaluations=r.grid_evaluations, grid_points=r.grid_points,
+        failures=_failures(r.table), stored=stored, checks=_contour_checks(study.name, r),
+    )  # fmt: skip
+
+
 def claim_sensitivity(stored: StoredStudy) -> ClaimSensitivity:
     """The typed result of a stored sensitivity study."""
     study, r = stored.study, stored.result
@@ -266,17 +380,19 @@ def where_claims_break(names=None, *, store=None, n_workers: int | None = 1,
     from .store import stored_path
 
     t0 = time.perf_counter()
-    bounds, sens, errors = [], [], {}
+    bounds, contours, sens, errors = [], [], [], {}
     for name in names or stored_studies():
         try:
             study: Study = load_study(name)
             path = stored_path(study, store)
             got = load_or_run(study, path, n_workers=n_workers, progress=progress)
-            if study.boundary is not None:
+            if study.boundary is not None and isinstance(got.result, ContourResult):
+                contours.append(claim_contour(got))
+            elif study.boundary is not None:
                 bounds.append(claim_boundary(got))
             else:
                 sens.append(claim_sensitivity(got))
         except Exception as exc:  # noqa: BLE001 - isolation: the other studies still report
             errors[name] = f"{type(exc).__name__}: {exc}"
     return ClaimBoundaries(boundaries=tuple(bounds), sensitivities=tuple(sens), errors=errors,
-                           wall_s=time.perf_counter() - t0)  # fmt: skip
+                           wall_s=time.perf_counter() - t0, contours=tuple(contours))  # fmt: skip

@@ -24,8 +24,8 @@ from scipy import stats
 from .studies import BREAK, metric_label, parameter_label
 from .style import new_figure
 
-__all__ = ["QUANTITIES", "quantity", "label", "boundary_map", "holds_summary_figure",
-           "sensitivity_figure"]  # fmt: skip
+__all__ = ["QUANTITIES", "quantity", "label", "boundary_map", "contour_map",
+           "holds_summary_figure", "sensitivity_figure"]  # fmt: skip
 
 HOLD = "tab:green"
 CROSS = "tab:orange"
@@ -282,3 +282,40 @@ def sensitivity_figure(cs, study):
     ax.set_title(f"{cs.method.capitalize()} indices of {mw} [{mu}] ({cs.evaluations} samples)",
                  fontsize=9)  # fmt: skip
     return fig
+
+
+def contour_map(c, study):
+    """A two-parameter boundary study (:class:`~validation.experiments.studies.claim_boundaries.
+    ClaimContour`) in the report's units: every evaluated point coloured by its mean error, the
+    contour where the error crosses its bound and each crossing's band along its cell edge
+    (:func:`~.studies.contour_figure`, axes and colour bar in words with units)."""
+    import dataclasses
+
+    from .studies import contour_figure
+
+    (px, py), r = c.parameters, c.result
+    (wx, ux, sx), (wy, uy, sy) = quantity(study, px), quantity(study, py)
+    wm, um, sm = quantity(study, c.metric)
+    pts = r.points.copy()
+    pts[px], pts[py] = pts[px] * sx, pts[py] * sy
+    if "mean" in pts:
+        pts["mean"] = pts["mean"] * sm
+    k = r.contour.copy()
+    for col in (px, f"{px}_low", f"{px}_high"):
+        k[col] = k[col] * sx
+    for col in (py, f"{py}_low", f"{py}_high"):
+        k[col] = k[col] * sy
+    scaled = dataclasses.replace(
+        r, points=pts, contour=k, segments=np.asarray(r.segments) * np.array([sx, sy]),
+        ranges=((r.ranges[0][0] * sx, r.ranges[0][1] * sx), (r.ranges[1][0] * sy,
+                                                            r.ranges[1][1] * sy)),
+    )  # fmt: skip
+    op = "<=" if c.bound.kind == "max" else ">="
+    bound = f"{c.bound.value * sm:g}{'' if um in ('', '1') else ' ' + um}"
+    title = (f"the boundary of {SHORT.get(c.metric, wm)} {op} {bound}\n{c.evaluations} evaluations, "
+             f"{c.grid_ratio:.1f}x fewer than a uniform grid at the same resolution")  # fmt: skip
+    return contour_figure(
+        scaled, xlabel=f"{wx} [{ux}]" if ux else wx, ylabel=f"{wy} [{uy}]" if uy else wy,
+        clabel=f"{SHORT.get(c.metric, wm)} [{um}]" if um else SHORT.get(c.metric, wm),
+        title=title,
+    )  # fmt: skip

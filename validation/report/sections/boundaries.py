@@ -14,14 +14,21 @@ from ...experiments.studies.boundary import Status
 from ...experiments.studies.claim_boundaries import (
     ClaimBoundaries,
     ClaimBoundary,
+    ClaimContour,
     ClaimSensitivity,
 )
 from ..claims import CLAIMS, claim
-from ..figures.boundaries import boundary_map, holds_summary_figure, quantity, sensitivity_figure
+from ..figures.boundaries import (
+    boundary_map,
+    contour_map,
+    holds_summary_figure,
+    quantity,
+    sensitivity_figure,
+)
 from ..figures.style import save
 from ..section import Section
 
-__all__ = ["section", "crossing_sentence", "claim_title"]
+__all__ = ["section", "crossing_sentence", "contour_sentence", "claim_title"]
 
 
 def claim_title(key: str) -> str:
@@ -67,6 +74,62 @@ def crossing_sentence(b: ClaimBoundary) -> str:
                      f"{_n(c.low * sx, pu)} to {_n(c.high * sx, pu)})")  # fmt: skip
     head = "" if b.status is Status.CROSSING else "The claim is not monotone on the range: "
     return f"{head}{what[0].upper()}{what[1:]} " + "; and ".join(parts) + "."
+
+
+def contour_sentence(c: ClaimContour) -> str:
+    """Where the claim of a two-parameter study breaks: the crossing along the first parameter
+    (with its band) at the smallest and the largest value of the second where the contour
+    crosses it, the side that breaks, and how many cell edges the contour crosses (or that it
+    holds or breaks on both whole ranges)."""
+    study = c.stored.study
+    (px, py), ext = c.parameters, c.result.extremes
+    (wx, ux, sx), (wy, uy, sy) = quantity(study, px), quantity(study, py)
+    mw, mu, sm = quantity(study, c.metric)
+    over = "exceeds" if c.bound.kind == "max" else "falls below"
+    bound = _n(c.bound.value * sm, mu)
+    box = (f"{wx} {_n(c.ranges[0][0] * sx, ux)} to {_n(c.ranges[0][1] * sx, ux)} x {wy} "
+           f"{_n(c.ranges[1][0] * sy, uy)} to {_n(c.ranges[1][1] * sy, uy)}")  # fmt: skip
+    if c.status is Status.HOLDS_EVERYWHERE:
+        worst = f" (the largest mean {_n(ext['max_mean'] * sm, mu)})" if "max_mean" in ext else ""
+        return f"The claim holds over the whole of {box}: {mw} stays within {bound}{worst}."
+    if c.status is Status.BREAKS_EVERYWHERE:
+        best = f" (the smallest mean {_n(ext['min_mean'] * sm, mu)})" if "min_mean" in ext else ""
+        return f"The claim breaks over the whole of {box}: {mw} {over} {bound} everywhere{best}."
+    k = c.crossings_along_first()
+    parts = []
+    for y in dict.fromkeys([k[py].min(), k[py].max()]) if len(k) else ():
+        rows = k[k[py] == y]
+        below = c.breaks_below_first(float(y))
+        side = "below" if below else "above"
+        xs = " and ".join(f"**{_n(r[px] * sx, ux)}** ({100 * c.level:g} % band "
+                          f"{_n(r[f'{px}_low'] * sx, ux)} to {_n(r[f'{px}_high'] * sx, ux)})"
+                          for _, r in rows.iterrows())  # fmt: skip
+        parts.append(f"at {wy} {_n(y * sy, uy)}, for {wx} {side} {xs}")
+    where = "; ".join(parts) if parts else "the contour crosses only edges along " + wy
+    return (f"Over {box}, {mw} {over} {bound} {where}. The contour crosses {len(c.contour)} cell "
+            f"edges (finest cell {_n(c.cell[0] * sx, ux)} x {_n(c.cell[1] * sy, uy)}).")
+
+
+def _contour_text(c: ClaimContour) -> str:
+    study = c.stored.study
+    mw, mu, sm = quantity(study, c.metric)
+    (px, py) = c.parameters
+    (wx, ux, sx), (wy, uy, sy) = quantity(study, px), quantity(study, py)
+    fails = ""
+    if len(c.failures):
+        fails = " Failed repeats (counted as breaking, never dropped): " + "; ".join(
+            f"{r.repeats} x {r.reason}" for r in c.failures.itertuples()) + "."  # fmt: skip
+    return (
+        f"**{claim_title(c.claim)}, over two parameters** (`{c.study}`). {contour_sentence(c)} "
+        f"Bound {'<=' if c.bound.kind == 'max' else '>='} {_n(c.bound.value * sm, mu)}, declared "
+        f"in the study file before the run: {c.bound_reason or 'no reason given'}. The contour "
+        f"is found by refining the cells whose corners differ (to {_n(c.tol[0] * sx, ux)} along "
+        f"{wx} and {_n(c.tol[1] * sy, uy)} along {wy}), {c.repeats} seeded repeats at every "
+        f"point; each crossing's band is a bootstrap over the repeats at its edge's two ends: "
+        f"{c.evaluations} evaluations at {len(c.points)} points, {c.grid_ratio:.1f}x fewer "
+        f"than the {c.grid_evaluations} of a uniform grid at the same resolution."
+        f"{fails} {_capital(c.stored.provenance_text)}"
+    )
 
 
 def _capital(text: str) -> str:
@@ -182,10 +245,16 @@ def section(res: ClaimBoundaries, fig_dir: Path) -> Section:
         "the report reads a table whose spec hash is the study file's and runs a study again "
         "only when its table is stale.",
     ]
+    if res.contours:
+        text.append(
+            "A two-parameter study finds the contour where the error crosses its bound by "
+            "refining the cells of a grid whose corners disagree (`find_contour`), down to a "
+            "stated resolution on each axis; each crossing on a cell edge has its band."
+        )
     if res.boundaries:
         total = res.grid_evaluations / res.evaluations
         text.append(
-            f"Over the {len(res.boundaries)} boundary studies the searches used "
+            f"Over the {len(res.boundaries) + len(res.contours)} boundary studies the searches used "
             f"{res.evaluations} evaluations where uniform grids at the same resolutions would "
             f"use {res.grid_evaluations}: {total:.1f}x fewer. Claims with a crossing: "
             + ", ".join(claim_title(k) for k in res.claims_with_crossing) + "."
@@ -206,6 +275,19 @@ def section(res: ClaimBoundaries, fig_dir: Path) -> Section:
             "Top: every repeat, the mean and its band, where the claim holds (green) or breaks "
             "(red), the crossing and its interval (orange); bottom: the error of each repeat at "
             "each value, centred on the bound (failed repeats grey with a red x)", path))  # fmt: skip
+    for c in sorted(res.contours, key=lambda c: (_claim_order(c.claim), c.study)):
+        text.append(_contour_text(c))
+        study = c.stored.study
+        _, mu, sm = quantity(study, c.metric)
+        path = save(contour_map(c, study), fig_dir / f"contour_{c.study}.png")
+        sec.figures.append((
+            f"{claim_title(c.claim)}: {c.description}. Bound: {c.metric} "
+            f"{'<=' if c.bound.kind == 'max' else '>='} {_n(c.bound.value * sm, mu)} "
+            f"({c.bound_reason}). Every evaluated point coloured by its mean error over the "
+            "repeats, the contour where it crosses the bound (black) and each crossing's band "
+            "along its cell edge (orange)", path))  # fmt: skip
+        sec.tables.append((f"contour of {c.study}: one row per crossing on a cell edge, its "
+                           "band along the edge", c.contour))  # fmt: skip
     for s in res.sensitivities:
         text.append(_sensitivity_text(s))
         path = save(sensitivity_figure(s, s.stored.study), fig_dir / f"sensitivity_{s.study}.png")
