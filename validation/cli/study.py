@@ -141,6 +141,7 @@ def run(args) -> int:
 
         check_writable_file(out, "--out")
         say(f"{out}: no results table yet: the study runs first, then --plot draws it")
+    failed_first = 0
     if not args.plot or first:
         from validation.experiments.studies.runner import run_study
 
@@ -158,6 +159,7 @@ def run(args) -> int:
             if args.json:
                 print(r.table.to_json(orient="records"))
             return 1 if r.failed else 0
+        failed_first = r.failed
     from validation.experiments.studies.maps import summarize
     from validation.report.figures.studies import plot_study
 
@@ -178,7 +180,7 @@ def run(args) -> int:
         figs.insert(0, ("work-precision diagram, MuJoCo and the fast path", path))
     for caption, path in figs:
         print(f"{path}  {caption}")
-    return 0
+    return 1 if failed_first else 0  # a failed point of the run before the plot, as without --plot
 
 
 def _adaptive(args, study, out: Path) -> int:

@@ -451,6 +451,26 @@ def test_plot_without_a_table_runs_the_study_then_draws_it(tmp_path, capsys, cli
     assert rc == 0 and "point(s) run" not in err, err
 
 
+def test_plot_after_a_run_with_a_failed_point_exits_1(tmp_path, capsys, client, monkeypatch):
+    """The run ``--plot`` starts reports its failed points by the exit status, as a run without
+    ``--plot`` does (the figures are still drawn from the rows that ran)."""
+    import dataclasses
+
+    from validation.experiments.studies import runner
+
+    real = runner.run_study
+
+    def one_failed(*a, **k):
+        return dataclasses.replace(real(*a, **k), failed=1)
+
+    monkeypatch.setattr(runner, "run_study", one_failed)
+    out = tmp_path / "t.parquet"
+    argv = ["study", _study(tmp_path, seeds=(1, 2), name="plotted_failing"), "--plot",
+            "--scheduler", client.scheduler.address, "--out", out]  # fmt: skip
+    rc, err = _cli(argv, capsys)
+    assert rc == 1 and "(1 failed)" in err and any((tmp_path / "t").glob("*.png")), err
+
+
 def test_module_study_check_states_the_work_and_runs_nothing(capsys, monkeypatch):
     import validation.experiments.studies.section5_robustness as s5
 

@@ -182,7 +182,8 @@ def _grid_text(tabs: WalkingTables) -> str:
     )
 
 
-#: a part of the closed loop's strike state -> the assumption replacing it from MuJoCo tests
+#: a part of the closed loop's strike state -> (its words, the assumption that taking the part
+#: from MuJoCo tests)
 ATTRIBUTION_PARTS = {
     "closed loop, momentum from MuJoCo": (
         "MuJoCo's momentum", "the locked body's momentum carried through Eq. 27"),
