@@ -34,7 +34,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..walking.inputs import WalkInputs
-from .observed import VECTOR_QUANTITIES, has_point_state, observed_step, step_frame, to_local
+from .observed import (
+    VECTOR_QUANTITIES,
+    has_point_state,
+    observed_step,
+    step_frame,
+    struck_status,
+    to_local,
+    turned,
+)
 from .observed import to_world as _to_world_q
 from .protocol import StepPrediction
 from .registry import register
@@ -88,7 +96,7 @@ def _prediction(inputs: WalkInputs, k: int, local: dict) -> StepPrediction:
         index=k,
         stance=s.stance,
         t_strike=s.t_strike,
-        status=f"foot_strike:{'left' if s.stance == 'right' else 'right'}",
+        status=struck_status(s),
         step_time_s=float(local["step_time_s"]),
         landing_xy_m=world["landing_xy_m"],
         com_next_m=world["com_next_m"],
@@ -200,11 +208,6 @@ def _pre_impact(s) -> tuple[np.ndarray, np.ndarray]:
     return P[3:] / s.mass_kg, P[:3] - np.cross(c, P[3:])
 
 
-def _turned(v: np.ndarray, frm, to) -> np.ndarray:
-    """A free vector (xy turned, z kept) from step frame ``frm`` into step frame ``to``."""
-    return _to_world_q(to, "vcom_next_m_s", to_local(frm, "vcom_next_m_s", v))
-
-
 @dataclass(frozen=True)
 class SameTimingModel:
     """The pre-impact state at strike ``k`` plus the same foot's last impact jump (module
@@ -232,9 +235,9 @@ class SameTimingModel:
             fk, fb = step_frame(s), step_frame(b)
             out.append(StepPrediction(
                 index=k, stance=s.stance, t_strike=s.t_strike,
-                status=f"foot_strike:{'left' if s.stance == 'right' else 'right'}",
-                vcom_post_m_s=v_pre + _turned(np.asarray(b.vcom_post_m_s) - vb, fb, fk),
-                L_contact_post=L_pre + _turned(np.asarray(b.L_contact_post) - Lb, fb, fk),
+                status=struck_status(s),
+                vcom_post_m_s=v_pre + turned(np.asarray(b.vcom_post_m_s) - vb, fb, fk),
+                L_contact_post=L_pre + turned(np.asarray(b.L_contact_post) - Lb, fb, fk),
             ))  # fmt: skip
         return out
 

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..dynamics.stop import strike_reason
 from ..walking.inputs import StrikeState, WalkInputs
 
 __all__ = [
@@ -72,6 +73,20 @@ def to_world(frame, key: str, v) -> np.ndarray:
     if VECTOR_QUANTITIES[key][2]:
         v[:2] += origin
     return v
+
+
+def turned(v, frm, to) -> np.ndarray:
+    """A free vector ``v`` (world; its xy turned, z kept) carried from step frame ``frm`` to
+    step frame ``to``: the same components in ``to`` as it has in ``frm``. Origins play no part."""
+    v = np.array(v, float, copy=True)
+    v[:2] = _rot(to[1] - frm[1]) @ v[:2]
+    return v
+
+
+def struck_status(s: StrikeState) -> str:
+    """The status of a prediction of the step starting at ``s`` that ends at the other foot's
+    strike."""
+    return strike_reason("left" if s.stance == "right" else "right")
 
 
 def observed_step(inputs: WalkInputs, j: int) -> dict | None:

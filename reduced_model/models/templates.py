@@ -39,7 +39,7 @@ from ..control import laws
 from ..templates import alip, lip
 from ..templates.timing import StepTimeRule, step_time
 from ..walking.inputs import StrikeState, WalkInputs
-from .observed import has_point_state, previous_durations
+from .observed import has_point_state, previous_durations, struck_status
 from .protocol import ClosedLoopPrediction, StepPrediction
 from .registry import register
 
@@ -189,7 +189,7 @@ class TemplateModel:
             index=k,
             stance=s.stance,
             t_strike=s.t_strike,
-            status=f"foot_strike:{'left' if s.stance == 'right' else 'right'}",
+            status=struck_status(s),
             step_time_s=float(T),
             landing_xy_m=land,
             com_next_m=com_next,

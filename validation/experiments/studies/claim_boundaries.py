@@ -156,25 +156,8 @@ class ClaimContour:
     claim: str
     study: str
     description: str
-    parameters: tuple[str, str]
-    ranges: tuple[tuple[float, float], tuple[float, float]]
     metric: str
-    bound: Bound
     bound_reason: str
-    criterion: str
-    probability: float
-    level: float
-    tol: tuple[float, float]
-    cell: tuple[float, float]
-    repeats: int
-    status: Status
-    message: str
-    contour: pd.DataFrame = field(repr=False)
-    #: the evaluated points (both parameters, mean, breaks) and the search's cost against a grid
-    points: pd.DataFrame = field(repr=False)
-    evaluations: int
-    grid_evaluations: int
-    grid_points: int
     failures: pd.DataFrame = field(repr=False)
     stored: StoredStudy = field(repr=False)
     checks: ContourChecks
@@ -184,8 +167,74 @@ class ClaimContour:
         return self.stored.result
 
     @property
+    def parameters(self) -> tuple[str, str]:
+        return tuple(self.result.parameters)
+
+    @property
+    def ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        return tuple(tuple(x) for x in self.result.ranges)
+
+    @property
+    def bound(self) -> Bound:
+        return self.result.bound
+
+    @property
+    def criterion(self) -> str:
+        return self.result.criterion
+
+    @property
+    def probability(self) -> float:
+        return self.result.probability
+
+    @property
+    def level(self) -> float:
+        return self.result.level
+
+    @property
+    def tol(self) -> tuple[float, float]:
+        return tuple(self.result.tol)
+
+    @property
+    def cell(self) -> tuple[float, float]:
+        return tuple(self.result.cell)
+
+    @property
+    def repeats(self) -> int:
+        return self.result.repeats
+
+    @property
+    def status(self) -> Status:
+        return self.result.status
+
+    @property
+    def message(self) -> str:
+        return self.result.message
+
+    @property
+    def contour(self) -> pd.DataFrame:
+        return self.result.contour
+
+    @property
+    def points(self) -> pd.DataFrame:
+        """The evaluated points (both parameters, mean, breaks)."""
+        return self.result.points
+
+    @property
+    def evaluations(self) -> int:
+        return self.result.evaluations
+
+    @property
+    def grid_evaluations(self) -> int:
+        """What a grid at the finest cell would have cost, in evaluations."""
+        return self.result.grid_evaluations
+
+    @property
+    def grid_points(self) -> int:
+        return self.result.grid_points
+
+    @property
     def grid_ratio(self) -> float:
-        return self.grid_evaluations / self.evaluations
+        return self.result.grid_ratio
 
     def crossings_along_first(self) -> pd.DataFrame:
         """The contour's crossings on edges along the first parameter (at a fixed value of the
@@ -340,12 +389,7 @@ def claim_contour(stored: StoredStudy) -> ClaimContour:
                          f"got {type(r).__name__}")  # fmt: skip
     return ClaimContour(
         claim=study.report.claim, study=study.name, description=study.description,
-        parameters=tuple(r.parameters), ranges=tuple(tuple(x) for x in r.ranges),
-        metric=study.boundary.metric, bound=r.bound, bound_reason=study.report.bound_reason,
-        criterion=r.criterion, probability=r.probability, level=r.level, tol=tuple(r.tol),
-        cell=tuple(r.cell), repeats=r.repeats, status=r.status, message=r.message,
-        contour=r.contour, points=r.points, evaluations=r.evaluations,
-        grid_evaluations=r.grid_evaluations, grid_points=r.grid_points,
+        metric=study.boundary.metric, bound_reason=study.report.bound_reason,
         failures=_failures(r.table), stored=stored, checks=_contour_checks(study.name, r),
     )  # fmt: skip
 

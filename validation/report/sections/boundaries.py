@@ -110,25 +110,35 @@ def contour_sentence(c: ClaimContour) -> str:
             f"edges (finest cell {_n(c.cell[0] * sx, ux)} x {_n(c.cell[1] * sy, uy)}).")
 
 
+def _bound_text(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str:
+    """The claim's bound in the metric's display unit, with the reason the study file gives."""
+    op = "<=" if result.bound.kind == "max" else ">="
+    return (f"Bound {op} {_n(result.bound.value * scale, unit)}, declared in the study file "
+            f"before the run: {result.bound_reason or 'no reason given'}.")  # fmt: skip
+
+
+def _failures_text(failures: pd.DataFrame) -> str:
+    """The failed repeats by reason (each counted as breaking the claim), or nothing."""
+    if not len(failures):
+        return ""
+    return " Failed repeats (counted as breaking, never dropped): " + "; ".join(
+        f"{r.repeats} x {r.reason}" for r in failures.itertuples()) + "."  # fmt: skip
+
+
 def _contour_text(c: ClaimContour) -> str:
     study = c.stored.study
     mw, mu, sm = quantity(study, c.metric)
     (px, py) = c.parameters
     (wx, ux, sx), (wy, uy, sy) = quantity(study, px), quantity(study, py)
-    fails = ""
-    if len(c.failures):
-        fails = " Failed repeats (counted as breaking, never dropped): " + "; ".join(
-            f"{r.repeats} x {r.reason}" for r in c.failures.itertuples()) + "."  # fmt: skip
     return (
         f"**{claim_title(c.claim)}, over two parameters** (`{c.study}`). {contour_sentence(c)} "
-        f"Bound {'<=' if c.bound.kind == 'max' else '>='} {_n(c.bound.value * sm, mu)}, declared "
-        f"in the study file before the run: {c.bound_reason or 'no reason given'}. The contour "
+        f"{_bound_text(c, sm, mu)} The contour "
         f"is found by refining the cells whose corners differ (to {_n(c.tol[0] * sx, ux)} along "
         f"{wx} and {_n(c.tol[1] * sy, uy)} along {wy}), {c.repeats} seeded repeats at every "
         f"point; each crossing's band is a bootstrap over the repeats at its edge's two ends: "
         f"{c.evaluations} evaluations at {len(c.points)} points, {c.grid_ratio:.1f}x fewer "
         f"than the {c.grid_evaluations} of a uniform grid at the same resolution."
-        f"{fails} {_capital(c.stored.provenance_text)}"
+        f"{_failures_text(c.failures)} {_capital(c.stored.provenance_text)}"
     )
 
 
@@ -148,17 +158,12 @@ def _study_text(b: ClaimBoundary) -> str:
     mw, mu, sy = quantity(study, b.metric)
     c = b.crossing
     how = f" Interval: {c.method}." if c is not None else ""
-    fails = ""
-    if len(b.failures):
-        fails = " Failed repeats (counted as breaking, never dropped): " + "; ".join(
-            f"{r.repeats} x {r.reason}" for r in b.failures.itertuples()) + "."  # fmt: skip
     return (
         f"**{claim_title(b.claim)}** (`{b.study}`). {crossing_sentence(b)} "
-        f"Bound {'<=' if b.bound.kind == 'max' else '>='} {_n(b.bound.value * sy, mu)}, declared "
-        f"in the study file before the run: {b.bound_reason or 'no reason given'}. "
+        f"{_bound_text(b, sy, mu)} "
         f"Searched {pw} from {_n(b.range[0] * sx, pu)} to {_n(b.range[1] * sx, pu)} to a "
         f"resolution of {_n(b.xtol * sx, pu)}, {b.repeats} seeded repeats at every value: "
-        f"{_cost(b)}.{how}{fails} {_capital(b.stored.provenance_text)}"
+        f"{_cost(b)}.{how}{_failures_text(b.failures)} {_capital(b.stored.provenance_text)}"
     )
 
 
