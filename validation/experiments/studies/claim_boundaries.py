@@ -96,6 +96,23 @@ def holding_segments(result: BoundaryResult) -> tuple[tuple[float, float], ...]:
     return tuple(out)
 
 
+class _FromResult:
+    """An attribute of a claim's typed result read from its stored study's result (the one
+    source), optionally converted (lists read back from storage into tuples)."""
+
+    def __init__(self, convert=None):
+        self.convert = convert
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        v = getattr(obj.result, self.name)
+        return self.convert(v) if self.convert is not None else v
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class ClaimBoundary:
     """One boundary study's result, as the report states it."""
@@ -104,43 +121,44 @@ class ClaimBoundary:
     claim: str
     study: str
     description: str
-    #: the varied parameter (a dotted path of the case) and its range
-    parameter: str
-    range: tuple[float, float]
-    #: the metric, its bound as declared in the study file and the reason given there
+    #: the metric and the reason the study file gives for its bound
     metric: str
-    bound: Bound
     bound_reason: str
-    criterion: str
-    probability: float
-    level: float
-    xtol: float
-    repeats: int
-    status: Status
-    message: str
-    crossings: tuple[Crossing, ...]
     #: where the claim holds on the range
     holds: tuple[tuple[float, float], ...]
-    #: the search's repeat evaluations, and a uniform grid's at ``xtol`` with as many repeats
-    evaluations: int
-    grid_evaluations: int
-    #: parameter values evaluated, and a uniform grid's at ``xtol``
-    points: int
-    grid_points: int
     #: failed repeats (falls, solver failures), with their reasons and counts
     failures: pd.DataFrame = field(repr=False)
     #: the stored study: its result (BoundaryResult), table and provenance
     stored: StoredStudy = field(repr=False)
     checks: BoundaryChecks
 
+    # read from the stored result: the varied parameter (a dotted path of the case) and its
+    # range, the bound as declared in the study file, the search's settings and outcome
+    parameter = _FromResult()
+    range = _FromResult(tuple)
+    bound = _FromResult()
+    criterion = _FromResult()
+    probability = _FromResult()
+    level = _FromResult()
+    xtol = _FromResult()
+    repeats = _FromResult()
+    status = _FromResult()
+    message = _FromResult()
+    crossings = _FromResult(tuple)
+    #: the search's repeat evaluations, and a uniform grid's at ``xtol`` with as many repeats
+    evaluations = _FromResult()
+    grid_evaluations = _FromResult()
+    grid_points = _FromResult()
+    grid_ratio = _FromResult()
+
     @property
     def result(self) -> BoundaryResult:
         return self.stored.result
 
     @property
-    def grid_ratio(self) -> float:
-        """Evaluations of the grid over the search's."""
-        return self.grid_evaluations / self.evaluations
+    def points(self) -> int:
+        """Parameter values evaluated."""
+        return len(self.result.points)
 
     @property
     def crossing(self) -> Crossing | None:
@@ -166,75 +184,27 @@ class ClaimContour:
     def result(self) -> ContourResult:
         return self.stored.result
 
-    @property
-    def parameters(self) -> tuple[str, str]:
-        return tuple(self.result.parameters)
-
-    @property
-    def ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        return tuple(tuple(x) for x in self.result.ranges)
-
-    @property
-    def bound(self) -> Bound:
-        return self.result.bound
-
-    @property
-    def criterion(self) -> str:
-        return self.result.criterion
-
-    @property
-    def probability(self) -> float:
-        return self.result.probability
-
-    @property
-    def level(self) -> float:
-        return self.result.level
-
-    @property
-    def tol(self) -> tuple[float, float]:
-        return tuple(self.result.tol)
-
-    @property
-    def cell(self) -> tuple[float, float]:
-        return tuple(self.result.cell)
-
-    @property
-    def repeats(self) -> int:
-        return self.result.repeats
-
-    @property
-    def status(self) -> Status:
-        return self.result.status
-
-    @property
-    def message(self) -> str:
-        return self.result.message
-
-    @property
-    def contour(self) -> pd.DataFrame:
-        return self.result.contour
-
-    @property
-    def points(self) -> pd.DataFrame:
-        """The evaluated points (both parameters, mean, breaks)."""
-        return self.result.points
-
-    @property
-    def evaluations(self) -> int:
-        return self.result.evaluations
-
-    @property
-    def grid_evaluations(self) -> int:
-        """What a grid at the finest cell would have cost, in evaluations."""
-        return self.result.grid_evaluations
-
-    @property
-    def grid_points(self) -> int:
-        return self.result.grid_points
-
-    @property
-    def grid_ratio(self) -> float:
-        return self.result.grid_ratio
+    # read from the stored result
+    parameters = _FromResult(tuple)
+    ranges = _FromResult(lambda r: tuple(tuple(x) for x in r))
+    bound = _FromResult()
+    criterion = _FromResult()
+    probability = _FromResult()
+    level = _FromResult()
+    tol = _FromResult(tuple)
+    cell = _FromResult(tuple)
+    repeats = _FromResult()
+    status = _FromResult()
+    message = _FromResult()
+    #: a row per crossing on a cell edge
+    contour = _FromResult()
+    #: the evaluated points (both parameters, mean, breaks)
+    points = _FromResult()
+    evaluations = _FromResult()
+    #: what a grid at the finest cell would cost, in repeat evaluations, and its points
+    grid_evaluations = _FromResult()
+    grid_points = _FromResult()
+    grid_ratio = _FromResult()
 
     def crossings_along_first(self) -> pd.DataFrame:
         """The contour's crossings on edges along the first parameter (at a fixed value of the
@@ -353,13 +323,8 @@ def claim_boundary(stored: StoredStudy) -> ClaimBoundary:
     spec = study.boundary
     return ClaimBoundary(
         claim=study.report.claim, study=study.name, description=study.description,
-        parameter=r.parameter, range=r.range, metric=spec.metric, bound=r.bound,
-        bound_reason=study.report.bound_reason, criterion=r.criterion,
-        probability=r.probability, level=r.level, xtol=r.xtol, repeats=r.repeats,
-        status=r.status, message=r.message, crossings=r.crossings, holds=holding_segments(r),
-        evaluations=r.evaluations, grid_evaluations=r.grid_evaluations, points=len(r.points),
-        grid_points=r.grid_points, failures=_failures(r.table), stored=stored,
-        checks=_boundary_checks(study.name, r),
+        metric=spec.metric, bound_reason=study.report.bound_reason, holds=holding_segments(r),
+        failures=_failures(r.table), stored=stored, checks=_boundary_checks(study.name, r),
     )  # fmt: skip
 
 
