@@ -93,11 +93,12 @@ class SwingLaw:
         t = self.t0[idx] + tau
         return laws.heading_at(self.p, t), laws.v_des_at(self.p, t)
 
-    def _state(self, tau, y, idx):
+    def _state(self, tau, y, idx, R=None):
         """Body and pelvis pose, swing hip, CoM position and velocity (world) of the reduced
         states ``y`` of steps ``idx``, the CoM velocity from rolling without slip; then the
-        commands (:meth:`_commands`)."""
-        R = B.quat_to_matrix(y[:, :4])
+        commands (:meth:`_commands`). ``R``: the states' body orientations, if known."""
+        if R is None:
+            R = B.quat_to_matrix(y[:, :4])
         pos = y[:, 4:7]
         R_pel = B.matmul(R, self.R_bp[idx])
         p_pel = pos + B.matvec(R, self.p_bp[idx])
@@ -158,19 +159,20 @@ class SwingLaw:
         u = a2 * v / math.sqrt(float(a2 @ (v * v)))
         return (centre[0] + R_s[0] @ u)[:2]
 
-    def push_torque(self, tau, y, idx):
+    def push_torque(self, tau, y, idx, R=None):
         """The push-off torque (N m) about the stance ankle's pitch axis: ``push_gain`` times the
-        law's plantar flexion (:func:`reduced_model.control.laws.push_off_angle`)."""
+        law's plantar flexion (:func:`reduced_model.control.laws.push_off_angle`). ``R``: the
+        states' body orientations, if known."""
         if self.push_gain == 0.0:
             return np.zeros(len(idx))
-        R, pos, R_pel, hip, com, vcom, heading, v_des = self._state(tau, y, idx)
+        R, pos, R_pel, hip, com, vcom, heading, v_des = self._state(tau, y, idx, R)
         ch, sh = np.cos(heading), np.sin(heading)
         v_fwd = ch * vcom[:, 0] + sh * vcom[:, 1]
         return self.push_gain * laws.push_off_angle(self.p, tau, v_fwd, v_des)
 
     def applied_wrench(self, tau, y, R, idx):
         """The push-off as a pure torque about each step's stance ankle pitch axis."""
-        push = self.push_torque(tau, y, idx)
+        push = self.push_torque(tau, y, idx, R)
         W = np.zeros((len(idx), 6))
         W[:, :3] = push[:, None] * self.axis[idx]
         return W, push

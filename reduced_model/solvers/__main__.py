@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from .compiled import warm
+from .compiled import PARTS, warm
 
 
 def main(argv=None) -> None:
@@ -14,7 +14,7 @@ def main(argv=None) -> None:
     )
     ap.add_argument("--warm", action="store_true", help="compile or load every cached kernel")
     ap.add_argument(
-        "--parts", nargs="+", default=["fixed", "adaptive"], help="the kernel parts to warm"
+        "--parts", nargs="+", default=list(PARTS), help="the kernel parts to warm"
     )
     args = ap.parse_args(argv)
     if args.warm:

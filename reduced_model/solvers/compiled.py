@@ -8,6 +8,9 @@ spin modes:
   Python threads from :data:`PARALLEL_MIN` rollouts where cores are idle (:func:`idle_cores`;
   the kernel releases the GIL), with the validity flags of the ``"numpy"`` method
   (:mod:`reduced_model.solvers.numpy_fixed`, the formulation they are tested against);
+* walking steps (:meth:`Compiled.steps`): the fixed-step RK4 of the ``"numpy"`` method's steps
+  (:mod:`reduced_model.solvers.numpy_steps`) with Theorem 1 and an applied wrench compiled, the
+  law's callbacks in Python (:mod:`reduced_model.solvers.compiled_steps`);
 * adaptive (:meth:`Compiled.simulate`): the error-controlled DOP853 with dense output and event
   location that the ``"scipy"`` method gets from SciPy (the same steps, events, stop reasons and
   messages, ~100x faster), on a level floor, without an applied wrench, with terminal strikes;
@@ -26,7 +29,6 @@ thread pool and its split; the kernels themselves are in ``solvers/_kernels``.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from dataclasses import dataclass
@@ -36,12 +38,13 @@ import numpy as np
 from ..body import GRAVITY, RigidBody
 from ..budgets import rhs_budget_exceeded
 from ..dynamics.events import DEFAULT_MAX_LEAN_DEG, event_names
-from ..dynamics.result import BatchResult, RollingResult, rolling_table
+from ..dynamics.result import BatchResult, PhaseResult, RollingResult, rolling_table
 from ..dynamics.stop import StopReason, stop_message
 from ..foot import EllipsoidFoot
 from ..slope import is_level
 from . import tableaus
-from .base import AdaptiveRun, FixedStepBatch, Method, sample_times
+from .base import AdaptiveRun, FixedStepBatch, Method, StepBatch, sample_times
+from .kernel_params import pack_model
 
 __all__ = [
     "PARALLEL_MIN",
@@ -84,6 +87,7 @@ _NO_BUDGET = 2**62
 PARTS = {
     "fixed": (("fixed", "rollouts"),),
     "adaptive": (("adaptive", "adaptive_run"), ("adaptive", "dense_eval")),
+    "steps": (("steps", "phase_terms"), ("steps", "quat_matrices")),
 }
 #: Background compilations by part (:func:`prepare`) and the kernel modules loaded.
 _background: dict = {}
@@ -174,19 +178,6 @@ def _await(part: str, timeout: float = 600.0) -> None:
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
             proc.kill()  # then this process compiles the part itself
-
-
-def pack_model(body: RigidBody, foot: EllipsoidFoot, g: float = GRAVITY) -> np.ndarray:
-    """The kernels' parameter vector (layout in :mod:`reduced_model.solvers._kernels.rolling`)."""
-    par = np.empty(27)
-    par[0:9] = body.inertia[:3, :3].ravel()
-    par[9] = body.mass
-    par[10:13] = body.com
-    par[13] = g
-    par[14:17] = foot.center
-    par[17:26] = foot.R_fb.ravel()
-    par[26] = math.cos(math.radians(foot.max_tilt_deg))
-    return par
 
 
 _threads = {"n": os.cpu_count() or 1, "pool": None, "workers": 0}
@@ -298,7 +289,7 @@ class Compiled(Method):
     (default: no budget)."""
 
     name = "compiled"
-    operations = ("simulate", "rollout")
+    operations = ("simulate", "rollout", "steps")
 
     def __init__(self, *, parallel: bool | None = None, rhs_budget: int | None = None):
         self.parallel = parallel
@@ -327,6 +318,19 @@ class Compiled(Method):
         if not isinstance(batch.foot, EllipsoidFoot):
             return f"it needs an EllipsoidFoot, got {type(batch.foot).__name__}"
         return None
+
+    def why_not_steps(self, batch: StepBatch) -> str | None:
+        """The kernel needs an ellipsoid stance sole and gravity along the floor's normal."""
+        from .compiled_steps import why_not
+
+        return why_not(batch)
+
+    def steps(self, batch: StepBatch) -> list[PhaseResult]:
+        """The walking steps of :mod:`reduced_model.solvers.numpy_steps` with Theorem 1 compiled
+        (:mod:`reduced_model.solvers.compiled_steps`)."""
+        from .compiled_steps import integrate_compiled_steps
+
+        return integrate_compiled_steps(batch)
 
     # -- adaptive DOP853 with events (one run) ---------------------------------------------------
 
@@ -550,7 +554,8 @@ def demo_case(spin: str = "no_spin"):
 
 def warm(parts=tuple(PARTS), *, parallel: bool = True) -> dict:
     """Compile (first run) or load from the on-disk cache (later runs) the kernels of ``parts``
-    (``"fixed"``: the batched rollouts; ``"adaptive"``: the adaptive DOP853 and its dense output);
+    (``"fixed"``: the batched rollouts; ``"adaptive"``: the adaptive DOP853 and its dense output;
+    ``"steps"``: the walking steps' Theorem 1 with an applied wrench);
     with ``parallel``, missing parts are compiled in parallel (:func:`prepare`). Timings in s.
 
     Raises:
@@ -575,5 +580,16 @@ def warm(parts=tuple(PARTS), *, parallel: bool = True) -> dict:
         sol = adaptive_rolling(body, "r", y, spin="no_spin", duration=0.05)
         sol(np.array([0.0, 0.01]))
         out["adaptive_kernels_s"] = time.perf_counter() - t
+    if "steps" in parts:
+        from ._kernels import load_steps
+
+        t = time.perf_counter()
+        K = load_steps()
+        Y = np.zeros((1, 12))
+        Y[0, : len(y)] = y
+        K.quat_matrices(Y, np.empty((1, 3, 3)))
+        K.phase_terms(Y, pack_model(body, foot)[None], np.asarray(foot.semi_axes, dtype=float),
+                      False, np.zeros((1, 6)), np.empty((1, K.ROWS)))  # fmt: skip
+        out["steps_kernels_s"] = time.perf_counter() - t
     out["total_s"] = time.perf_counter() - t0
     return out

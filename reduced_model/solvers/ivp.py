@@ -196,8 +196,11 @@ def simulate_steps(
     ``law`` (:class:`~reduced_model.solvers.base.PhaseLaw`) drives them: its applied wrench (a
     push-off, a measured wrench), where it puts the landing sole (``None``: the body's own landing
     foot) and the minimum swing time. The stance sole must be the same in every phase's body
-    frame. ``method``: ``"numpy"`` (:mod:`reduced_model.solvers.numpy_steps`; ``"auto"`` picks
-    it), or a :class:`~reduced_model.solvers.base.Method` with the ``"steps"`` operation.
+    frame. ``method``: ``"compiled"`` (the same integration with Theorem 1 compiled,
+    :mod:`reduced_model.solvers.compiled_steps`: an ellipsoid stance sole on a level floor;
+    ``"auto"`` picks it there), ``"numpy"`` (:mod:`reduced_model.solvers.numpy_steps`, any sole
+    and floor; ``"auto"`` picks it elsewhere), or a :class:`~reduced_model.solvers.base.Method`
+    with the ``"steps"`` operation.
 
     Raises:
         ValueError: for an unknown method or spin mode, a method without the operation, a

@@ -6,10 +6,10 @@ foot reaches the floor, integrated together with classical RK4 at a fixed step
 Each step is a :class:`~reduced_model.solvers.base.StancePhase` with its own locked inertia; the
 law (:class:`~reduced_model.solvers.base.PhaseLaw`) supplies the applied wrench (a push-off, a
 measured hip wrench) and, if it moves the swing foot, where the landing sole is. The pieces: the
-batch's stacked bodies and the law's wrench (:class:`_Batch`), the RK4 step (:meth:`_Batch.rk4`,
+batch's stacked bodies and the law's wrench (:class:`StepEvaluator`), the RK4 step (:meth:`StepEvaluator.rk4`,
 the classical tableau written out: the order of its operations is that of the reference numbers),
-the landing-foot event (:meth:`_Batch.landing_height`) and the other stop checks
-(:meth:`_Batch.checks`), the secant refinement of a strike (:func:`_refine_strike`) and the loop
+the landing-foot event (:meth:`StepEvaluator.landing_height`) and the other stop checks
+(:meth:`StepEvaluator.checks`), the secant refinement of a strike (:func:`_refine_strike`) and the loop
 (:func:`integrate_steps`). Checked against the adaptive reference
 :func:`reduced_model.solvers.simulate` in ``tests/test_walking.py``.
 """
@@ -27,14 +27,14 @@ from ..dynamics.stop import StopReason, strike_reason
 from ..spatial import quat_to_matrix
 from .base import StepBatch
 
-__all__ = ["integrate_steps"]
+__all__ = ["StepEvaluator", "integrate_steps"]
 
 #: How far below the floor a landing foot fixed in the body may start (m): a strike is its
 #: downward crossing, so a start below it is invalid.
 START_TOL_M = 1e-5
 
 
-class _Batch:
+class StepEvaluator:
     """The phases' bodies and landing soles stacked for vectorised evaluation, and their law;
     every method takes the states ``y`` of the phases ``idx``."""
 
@@ -65,15 +65,38 @@ class _Batch:
         )
         return tm, push
 
+    def derivative(self, tm, y):
+        """The state derivative at ``y`` from its terms."""
+        return rolling_rhs(tm, y)
+
+    def floor_force_z(self, tm, idx):
+        """The floor's normal force on the body (world z, N) from the terms."""
+        return B.matvec(tm.R, contact_wrench(tm, self.I[idx])[:, 3:])[:, 2]
+
+    def margin(self, tm):
+        """The contact's margin on the usable surface of the stance sole."""
+        return self.foot.usable_margin(tm.r_1)
+
+    def body_rate(self, tm):
+        """The body's angular velocity (body frame)."""
+        return tm.T[:, :3]
+
+    def contact_xy(self, y, tm):
+        """The contact point on the floor (x, y)."""
+        return (y[:, 4:7] + B.matvec(tm.R, tm.r_1))[:, :2]
+
     def rk4(self, y, tau, h, idx, t1=None):
         """One classical RK4 step of length ``h`` (``t1``: the terms at ``y``, if known)."""
         if t1 is None:
             t1, _ = self.terms(y, tau, idx)
-        k1 = rolling_rhs(t1, y)
-        k2 = rolling_rhs(self.terms(y + 0.5 * h * k1, tau + 0.5 * h, idx)[0], y + 0.5 * h * k1)
-        k3 = rolling_rhs(self.terms(y + 0.5 * h * k2, tau + 0.5 * h, idx)[0], y + 0.5 * h * k2)
+        f = self.derivative
+        k1 = f(t1, y)
+        y2 = y + 0.5 * h * k1
+        k2 = f(self.terms(y2, tau + 0.5 * h, idx)[0], y2)
+        y3 = y + 0.5 * h * k2
+        k3 = f(self.terms(y3, tau + 0.5 * h, idx)[0], y3)
         y4 = y + h * k3
-        k4 = rolling_rhs(self.terms(y4, tau + h, idx)[0], y4)
+        k4 = f(self.terms(y4, tau + h, idx)[0], y4)
         return y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
 
     def landing_height(self, y, idx, tau: float = 0.0):
@@ -92,18 +115,16 @@ class _Batch:
         """The terms, the floor's normal force, the contact's margin on the usable surface, the
         lean margin and the push-off power."""
         tm, push = self.terms(y, tau, idx)
-        fz = B.matvec(tm.R, contact_wrench(tm, self.I[idx])[:, 3:])[:, 2]
-        margin = self.foot.usable_margin(tm.r_1)
         d = B.matvec(tm.R, self.com[idx] - tm.r_1)
         lean = d[:, 2] / np.linalg.norm(d, axis=1) - self.cos_lean
         if push is None:
             power = np.zeros(len(idx))
         else:
-            power = push * B.dot(tm.T[:, :3], self.axis[idx])
-        return tm, fz, margin, lean, power
+            power = push * B.dot(self.body_rate(tm), self.axis[idx])
+        return tm, self.floor_force_z(tm, idx), self.margin(tm), lean, power
 
 
-def _refine_strike(bt: _Batch, i: int, y_i, tau: float, dt: float, h_lo, h_hi, y_hi):
+def _refine_strike(bt: StepEvaluator, i: int, y_i, tau: float, dt: float, h_lo, h_hi, y_hi):
     """Secant refinement (4 iterations, to ~1e-9 m) of phase ``i``'s landing-foot floor crossing
     inside the step from ``tau`` (state ``y_i`` (1, n), height ``h_lo > 0``) to ``tau + dt``
     (state ``y_hi``, height ``h_hi <= 0``). Returns the time into the step and the state there."""
@@ -134,7 +155,7 @@ def _stop_reason(non_finite: bool, margin: float, fz: float) -> StopReason:
     return StopReason.LEAN_LIMIT
 
 
-def integrate_steps(batch: StepBatch) -> list[PhaseResult]:
+def integrate_steps(batch: StepBatch, evaluator=StepEvaluator) -> list[PhaseResult]:
     """Integrate Theorem 1 (Eq. 36, :func:`reduced_model.dynamics.rolling.rolling_terms`) for
     every phase of ``batch`` with classical RK4 at the fixed step ``batch.dt``, each with its own
     locked inertia and the law's applied wrench, until its landing foot reaches the floor (the
@@ -142,9 +163,11 @@ def integrate_steps(batch: StepBatch) -> list[PhaseResult]:
     floor would pull (lift-off), the body leans more than ``max_lean_deg`` or ``t_max`` passes.
     A landing sole that the law moves may start on the floor and strikes only after
     ``law.min_swing_s``; one fixed in the body must start above the floor (to
-    :data:`START_TOL_M`) and strikes when it crosses it."""
+    :data:`START_TOL_M`) and strikes when it crosses it. ``evaluator``: the class that evaluates
+    Theorem 1 and the checks for the batch (this module's numpy one, or the compiled method's,
+    :mod:`reduced_model.solvers.compiled_steps`)."""
     phases, dt, t_max = batch.phases, batch.dt, batch.t_max
-    bt = _Batch(batch)
+    bt = evaluator(batch)
     moving = batch.law.landing_sole is not None
     min_swing = batch.law.min_swing_s if moving else 0.0
     foot = bt.foot
@@ -170,7 +193,7 @@ def integrate_steps(batch: StepBatch) -> list[PhaseResult]:
     t_trail = np.full((n_steps + 2, N), np.nan)
     if len(active):
         tm, _, _, _, pw_prev = bt.checks(y[active], tau, active)
-        trail[0, active] = (y[active, 4:7] + B.matvec(tm.R, tm.r_1))[:, :2]
+        trail[0, active] = bt.contact_xy(y[active], tm)
         t_trail[0, active] = 0.0
         n_trail[active] = 1
     h_prev = h0.copy()
@@ -182,8 +205,7 @@ def integrate_steps(batch: StepBatch) -> list[PhaseResult]:
         tm, fz, margin, lean, pw = bt.checks(ya, tau_new, active)
         work[active] += 0.5 * dt * (pw_prev + pw)
         hl = bt.landing_height(ya, active, tau_new)
-        r0 = (ya[:, 4:7] + B.matvec(tm.R, tm.r_1))[:, :2]
-        trail[n + 1, active] = r0
+        trail[n + 1, active] = bt.contact_xy(ya, tm)
         t_trail[n + 1, active] = tau_new
         n_trail[active] = n + 2
         if moving:  # a contact after the minimum swing time (the controller's heel-strike rule)

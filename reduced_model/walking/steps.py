@@ -266,12 +266,14 @@ def run_walker(
     variant: CausalVariant,
     *,
     dt: float,
+    method: str = "auto",
     **perturb,
 ) -> list[list[StepRun]]:
     """``n_steps`` steps of the reduced walker from each of ``strikes``
     (:func:`reduced_model.hybrid.steps.run_steps`): begun by :func:`start_from_strike`
     (``perturb``: its perturbations, at every step), driven by :func:`make_law`, recorded as
-    :class:`CausalStep` (each :class:`~reduced_model.hybrid.steps.StepRun`'s ``record``)."""
+    :class:`CausalStep` (each :class:`~reduced_model.hybrid.steps.StepRun`'s ``record``),
+    integrated by ``method`` (:func:`reduced_model.solvers.simulate_steps`)."""
     return run_steps(
         list(strikes),
         n_steps,
@@ -280,4 +282,5 @@ def run_walker(
         finish=_record(inp.spin),
         spin=inp.spin,
         dt=dt,
+        method=method,
     )

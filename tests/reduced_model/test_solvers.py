@@ -48,13 +48,13 @@ def test_the_registry_says_what_each_method_does():
     assert {n: m.operations for n, m in METHODS.items()} == {
         "scipy": ("simulate",),
         "numpy": ("rollout", "steps"),
-        "compiled": ("simulate", "rollout"),
+        "compiled": ("simulate", "rollout", "steps"),
     }
     assert all(isinstance(m, Method) and m.name == n for n, m in METHODS.items())
     assert method_names() == ("auto", "scipy", "numpy", "compiled")
     assert method_names("simulate") == ("auto", "scipy", "compiled")
     assert method_names("rollout") == ("auto", "numpy", "compiled")
-    assert method_names("steps") == ("auto", "numpy")
+    assert method_names("steps") == ("auto", "numpy", "compiled")
 
 
 def test_a_method_without_an_operation_says_so():
@@ -147,7 +147,12 @@ def test_the_steps_operation_says_what_it_cannot_run():
     ph = StancePhase(body, "r", "l", y0, 0.0, np.array([0.0, 1.0, 0.0]))
     with pytest.raises(ValueError, match="method 'scipy' cannot run this case: .* landing-foot"):
         simulate_steps([ph], law=FixedFeet(), method="scipy")
-    assert resolve("auto", StepBatch(phases=(ph,), law=FixedFeet())) is METHODS["numpy"]
+    # an ellipsoid sole on a level floor runs compiled; a gravity vector (a slope) on numpy
+    assert resolve("auto", StepBatch(phases=(ph,), law=FixedFeet())) is METHODS["compiled"]
+    sloped = StepBatch(phases=(ph,), law=FixedFeet(), g=np.array([0.5, 0.0, -9.79]))
+    assert resolve("auto", sloped) is METHODS["numpy"]
+    with pytest.raises(ValueError, match="'compiled' cannot run this case: an inclined floor"):
+        simulate_steps([ph], law=FixedFeet(), method="compiled", g=np.array([0.5, 0.0, -9.79]))
     moved = RigidBody(22.0, [0.01, 0.05, 0.45], np.diag([1.0, 1.2, 0.4]),
                       {"r": other, "l": foot})  # fmt: skip
     ph2 = StancePhase(moved, "r", "l", y0, 0.0, ph.push_axis)

@@ -170,7 +170,20 @@ def _ibar_col(J, m, c, R, a0, a1, a2, r0, r1, r2):
 
 @inline
 def theorem1(q0, q1, q2, q3, w0, w1, w2, a0, a1, a2, par, spin):
-    """The state derivative of Theorem 1 at one state and the floor's force on the body.
+    """The state derivative of Theorem 1 at one state and the floor's force on the body, under
+    gravity alone (:func:`theorem1_applied` without an applied wrench)."""
+    return theorem1_applied(
+        q0, q1, q2, q3, w0, w1, w2, a0, a1, a2, par, spin, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    )
+
+
+@inline
+def theorem1_applied(
+    q0, q1, q2, q3, w0, w1, w2, a0, a1, a2, par, spin, wt0, wt1, wt2, wf0, wf1, wf2
+):
+    """The state derivative of Theorem 1 at one state and the floor's force on the body, with the
+    wrench ``W`` of Eq. (36) gravity plus the applied wrench ``(wt, wf)`` (body frame, about the
+    body origin: torque, then force; a push-off, a measured hip wrench).
 
     ``q``: orientation (stored, unnormalised), ``w``: rolling velocities (``w2`` ignored unless
     ``spin``), ``a``: the foot's semi-axes. Returns ``(qdot (4), pdot (3), r_0dot (2), wdot (3),
@@ -223,6 +236,9 @@ def theorem1(q0, q1, q2, q3, w0, w1, w2, a0, a1, a2, par, spin):
     mg = m * par[GRAV]
     fb0, fb1, fb2 = -mg * R[6], -mg * R[7], -mg * R[8]  # gravity, body frame
     tg0, tg1, tg2 = cross(cm[0], cm[1], cm[2], fb0, fb1, fb2)
+    # W = gravity + the applied wrench
+    tg0, tg1, tg2 = tg0 + wt0, tg1 + wt1, tg2 + wt2
+    fb0, fb1, fb2 = fb0 + wf0, fb1 + wf1, fb2 + wf2
     c0, c1, c2 = cross(b0, b1, b2, IT[0], IT[1], IT[2])
     k0, k1, k2 = cross(v0, v1, v2, IT[3], IT[4], IT[5])
     l0, l1, l2 = cross(b0, b1, b2, IT[3], IT[4], IT[5])

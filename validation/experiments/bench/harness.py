@@ -13,7 +13,11 @@
 2. the discrete Fréchet distance of two time-aligned trails: the compiled kernel against the numpy
    table it replaced (:func:`validation.experiments.measure.frechet.frechet_table`);
 3. start-up: ``import validation.experiments.kinds`` and ``testbed roll heel_to_toe`` in fresh interpreters,
-   with whether matplotlib or MuJoCo were imported.
+   with whether matplotlib or MuJoCo were imported;
+4. the reduced walker's steps (:func:`reduced_model.walking.steps.run_walker`: the controller's
+   swing law, push-off and switch on the reduced state) from heel strikes of the parametric biped,
+   with Theorem 1 compiled (:mod:`reduced_model.solvers.compiled_steps`) against the numpy
+   formulation, and the largest difference of their step times and end states.
 
 Times are CPU seconds of this process (``time.process_time``: what other load on a shared machine
 disturbs least) and wall seconds, medians over ``--repeats`` runs taken in alternation, so that
@@ -33,7 +37,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-__all__ = ["roll_overhead", "frechet_speed", "startup", "main"]
+__all__ = ["roll_overhead", "frechet_speed", "startup", "walking_steps", "main"]
 
 
 def _median_times(fns: dict, repeats: int) -> dict:
@@ -198,6 +202,55 @@ def startup(repeats: int = 5) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _biped_strikes(n: int):
+    """``n`` heel strikes of the parametric biped at its default posture, alternating stance
+    feet, rolling forward at different speeds (the walker's inputs without a MuJoCo walk)."""
+    from mujoco_models.walkers.params import GaitParams
+    from reduced_model.biped import parametric_biped
+    from reduced_model.walking.inputs import BipedLegs, StrikeState, WalkInputs, momentum_to_world
+
+    desc = parametric_biped()
+    q = {j: 0.0 for j in desc.joint_names}
+    strikes = []
+    for i in range(n):
+        stance = ("right", "left")[i % 2]
+        body = desc.locked_body(q, f"{stance}_foot")
+        H = np.eye(4)
+        H[:2, 3] = [0.3 * i, -0.1 if stance == "right" else 0.1]
+        H[2, 3] = -float(body.foot(stance).lowest_height(np.eye(4)))
+        T = np.array([0.1, 0.7 + 0.05 * i, 0.05, 0.35 + 0.02 * i, 0.05, -0.3])
+        strikes.append(StrikeState(i, stance, 0.4 * i, dict(q), H,
+                                   momentum_to_world(body.inertia @ T, H)))  # fmt: skip
+    legs = BipedLegs(desc.thigh_length, desc.shank_length)
+    return WalkInputs(desc, legs, GaitParams(), "no_spin", {s.index: s for s in strikes}), strikes
+
+
+def walking_steps(n_strikes: int = 6, n_steps: int = 2, repeats: int = 5) -> pd.DataFrame:
+    """Table 4: ``n_steps`` steps of the reduced walker from each of ``n_strikes`` strikes (one
+    batch per step), on the numpy and the compiled formulation of Theorem 1 (RK4 at 4 ms, the
+    walking comparisons' step)."""
+    from reduced_model.walking.steps import CAUSAL_VARIANTS, run_walker
+
+    inp, strikes = _biped_strikes(n_strikes)
+    variant = CAUSAL_VARIANTS[0]
+
+    def run(method):
+        return run_walker(inp, strikes, n_steps, variant, dt=4e-3, method=method)
+
+    a, b = run("numpy"), run("compiled")
+    steps = [(x.record, y.record) for ra, rb in zip(a, b, strict=True)
+             for x, y in zip(ra, rb, strict=True) if x.record.struck]  # fmt: skip
+    times = _median_times({m: lambda m=m: run(m) for m in ("numpy", "compiled")}, repeats)
+    return pd.DataFrame([{
+        "steps": len(steps),
+        "numpy_cpu_s": times["numpy"][0],
+        "compiled_cpu_s": times["compiled"][0],
+        "speedup_cpu": times["numpy"][0] / times["compiled"][0],
+        "max_step_time_diff_s": max(abs(x.t_step - y.t_step) for x, y in steps),
+        "max_end_state_diff": max(float(np.abs(x.y_end - y.y_end).max()) for x, y in steps),
+    }])  # fmt: skip
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m validation.experiments.bench.harness", description=__doc__)
     ap.add_argument("--long", action="store_true", help="also the 15 s roll (~1 min more)")
@@ -212,6 +265,8 @@ def main(argv=None) -> None:
     print(frechet_speed(repeats=args.repeats).to_string(index=False, float_format="%.4g"))
     print("\n3. start-up in a fresh interpreter\n")
     print(startup(args.repeats).to_string(index=False, float_format="%.3g"))
+    print("\n4. the reduced walker's steps: Theorem 1 compiled against numpy\n")
+    print(walking_steps(repeats=args.repeats).to_string(index=False, float_format="%.4g"))
     print(f"\nload average after: {os.getloadavg()}")
 
 
