@@ -35,6 +35,7 @@ XDIST_GROUPS = {
     "test_arena_section": "test_arena_section",
     "test_arena": "test_arena",
     "test_error_budget_section": "test_error_budget_section",
+    "test_walk_command": "test_walk_command",
     # processes and servers of their own
     "test_studies": "processes",
     "test_boundary": "processes",

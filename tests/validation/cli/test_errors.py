@@ -299,34 +299,6 @@ def test_walk_that_falls_early_says_when_and_why_and_writes_what_it_has(tmp_path
     assert (tmp_path / "walk_mujoco_steps.csv").exists()
 
 
-def test_walk_writes_progress_and_the_step_table_as_it_goes(tmp_path, capsys, monkeypatch):
-    import pandas as pd
-
-    import validation.cli.walk as wc
-
-    seen = []
-    monkeypatch.setattr(wc, "PROGRESS_EVERY", 2)
-    real = pd.DataFrame.to_csv
-
-    def spy(self, path, *a, **k):
-        if str(path).endswith("walk_mujoco_steps.csv"):
-            seen.append(len(self))
-        return real(self, path, *a, **k)
-
-    monkeypatch.setattr(pd.DataFrame, "to_csv", spy)
-    # the fewest steps that show a write between strikes: 2 warm-up + 3 compared
-    rc = main(["walk", "--steps", "3", "--warmup", "2", "--out", str(tmp_path)])
-    err = capsys.readouterr().err
-    assert rc == 0, err
-    assert "Traceback" not in err
-    assert ".. step 2/5" in err and ".. step 4/5" in err and ".. step 5/5" in err, err
-    # written at heel strikes 2 and 4 (that many completed steps), at the last one (5, not a
-    # multiple of 2) and once more at the end
-    assert seen == [2, 4, 5, 5], seen
-    summ = (tmp_path / "walk_summary.json").read_text()
-    assert "NaN" not in summ and "Infinity" not in summ
-
-
 @pytest.mark.parametrize(
     "argv",
     [["validate", "nosuch", "--json"], ["walk", "--speed", "nan", "--json"],

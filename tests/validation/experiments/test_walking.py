@@ -304,21 +304,6 @@ def test_walking_directions_eq29_eq30_against_heading(run, preds):
 # ---- command line ------------------------------------------------------------------------------
 
 
-def test_cli_walk_writes_the_step_tables(tmp_path, capsys):
-    code = main(["walk", "--steps", "3", "--warmup", "3", "--out", str(tmp_path)])
-    assert code == 0
-    out = capsys.readouterr().out
-    assert "stopped: steps" in out
-    for f in (
-        "walk_mujoco_steps.csv",
-        "walk_reduced_one_step_plain.csv",
-        "walk_reduced_one_step_compensated.csv",
-        "walk_reduced_free_plain.csv",
-        "walk_geometry.csv",
-    ):
-        assert (tmp_path / f).exists()
-
-
 def test_cli_walk_rejects_bad_arguments(capsys):
     assert main(["walk", "--leg-share", "1.5"]) == 2
     assert "leg-share" in capsys.readouterr().err

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import inspect
-import json
 import math
 
 import numpy as np
@@ -23,7 +22,6 @@ from reduced_model.gait import gait_geometry
 from reduced_model.models.registry import get_model
 from reduced_model.walking.causal import predict_causal
 from reduced_model.walking.steps import CausalVariant
-from validation.cli import main
 from validation.experiments.walking.inputs import inputs_from_run
 from validation.experiments.walking.skill import (
     BASELINES,
@@ -294,28 +292,6 @@ def test_eq31_step_length_moves_with_the_axes(run, compared):
     g1 = gait_geometry(C, W2, feet=[run.steps[k].stance for k in ks])
     d = (g1["step_length_m"] - g0["step_length_m"]).abs().max()
     assert d > 3e-3, f"Eq. 31 step length moved only {1e3 * d:.2f} mm"
-
-
-def test_cli_walk_reports_skill_for_a_turn_and_a_push(tmp_path, capsys):
-    rc = main(
-        [
-            "walk",
-            "--steps", "4", "--warmup", "4", "--out", str(tmp_path), "--json",
-            "--turn-rate", "2", "--turn-start", "0.5", "--push", "0", "20", "0",
-            "--push-at", "1.0", "--torso-com-height", "0.02",
-        ]
-    )  # fmt: skip
-    assert rc == 0
-    text = capsys.readouterr().out
-    js = json.loads(text[text.index("{") :])
-    rows = js["prediction_skill"]
-    assert {r["metric"] for r in rows} == set(METRICS)
-    assert all("skill_same_foot" in r and "skill_previous" in r and "skill_mean" in r for r in rows)
-    assert (tmp_path / "walk_skill.csv").exists()
-    assert {"closed loop", "causal, push-off none, lag"} <= {r["predictor"] for r in rows}
-    cl = js["closed_loop"]
-    assert len(cl["per_step"]) == cl["steps"] and set(cl["bands"]) >= {"step_time_ms"}
-    assert (tmp_path / "walk_closed_loop.csv").exists()
 
 
 # ---- the closed-loop reduced walker -------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The impact energy ledger as the validation side reads it (validation/experiments/measure/impacts.py, the
 case kinds,
-the report's ledger section, ``testbed walk --json``): the contact's dissipation and the
+the report's ledger section; ``testbed walk``'s ledger is checked in
+tests/validation/cli/test_walk_command.py): the contact's dissipation and the
 actuators' work of a servo-held TALOS drop against the energies of MuJoCo's own recorded states
 (an independent computation), planted errors that move each reading (a dropped actuator term
 breaks the closure the humanoid drop's check bounds; a wrong window moves the mixed loss a lot
@@ -18,11 +19,8 @@ Bounds and why:
 
 from __future__ import annotations
 
-import json
-
 import mujoco
 import numpy as np
-import pandas as pd
 import pytest
 
 from mujoco_models import energy as mje
@@ -299,41 +297,6 @@ def test_ledger_section_states_every_window(humanoid_drop, tmp_path):
     # is smaller than the gap against the contact
     assert g["gap_contact_J"] > g["gap_reported_J"] > 0
     assert "ms" in sec.text and sec.figures and sec.figures[0][1].exists()
-
-
-def test_walk_json_carries_the_ledger_per_strike(tmp_path, capsys):
-    from validation.cli import main
-
-    code = main(["walk", "--steps", "3", "--warmup", "1", "--out", str(tmp_path), "--json"])
-    assert code == 0
-    summ = json.loads(capsys.readouterr().out)
-    led = summ["impact_ledger"]
-    # every heel strike after the start: warm-up + steps of them; the walk ends at the last, so
-    # its ledger is cut short and it is listed apart
-    assert [s["step"] for s in led["strikes"]] == [1, 2, 3]
-    assert led["strikes_cut_short"]["steps"] == [4]
-    predicted = set(pd.read_csv(tmp_path / "walk_reduced_one_step_plain.csv")["step"])
-    for s in led["strikes"]:
-        assert {"servo", "locked"} <= set(s)
-        for run in ("servo", "locked"):
-            names = [w["window"] for w in s[run]]
-            assert names == ["1 ms", "3 ms", "5 ms", "10 ms", "force_min"]
-            for w in s[run]:
-                if w["window_ms"] is None:  # only a force minimum the ledger lacks, said so
-                    assert w["window"] == "force_min" and "no minimum" in w["note"]
-                    continue
-                assert 0 < w["window_ms"] <= 15.0
-                if w["window"] != "force_min":
-                    assert w["window_ms"] == pytest.approx(float(w["window"].split()[0]))
-                assert {"loss_J", "contact_dissipated_J", "actuators_J", "other_work_J",
-                        "gravity_work_J", "residual_J"} <= set(w)  # fmt: skip
-        assert (s.get("energy_lost_eq27_J") is not None) == (s["step"] in predicted)
-    # the means after the warm-up, against the strikes' own numbers
-    mean = {(m["run"], m["window"]): m for m in led["mean_after_warmup"]}
-    c3 = [next(w for w in s["servo"] if w["window"] == "3 ms")["contact_dissipated_J"]
-          for s in led["strikes"] if s["step"] >= 1]  # fmt: skip
-    assert mean[("servo", "3 ms")]["contact_dissipated_J"] == pytest.approx(np.mean(c3))
-    assert (tmp_path / "walk_impact_ledger.csv").exists()
 
 
 # --- the walking study's ledger ------------------------------------------------------------------
