@@ -9,8 +9,13 @@ LocalClusters of 2 worker processes, an external scheduler, a browser) share a g
 of them never compete for the 2 cores at once; their servers listen on ports the OS picks. The
 browser test also writes ``build/screenshot_first_screen.png`` (untracked); no other test touches it. Every
 other test writes into its own ``tmp_path``.
+
+The parametric biped's default walk of a given length is walked once per worker
+(:func:`default_biped_walk`); the modules that use the same length share a group so that it is
+walked once in all.
 """
 
+import copy
 import os
 
 import pytest
@@ -22,6 +27,7 @@ XDIST_GROUPS = {
     # one walk (or walks) per configuration, shared by the module's tests
     "test_walking": "walk_biped",
     "test_walking_prediction": "walk_biped_prediction",
+    "test_models": "walk_biped_prediction",  # the same 14-step default_biped_walk
     "test_humanoid_walk": "walk_humanoids",
     # module fixtures: the benchmark's tiny grid, compiled models and sweeps
     "test_bench": "test_bench",
@@ -42,6 +48,27 @@ XDIST_GROUPS = {
     "test_sensitivity": "processes",
     "test_report_browser": "processes",
 }
+
+
+@pytest.fixture(scope="session")
+def default_biped_walk():
+    """``default_biped_walk(steps)``: ``walk(WalkerDesign(), GaitParams(), steps=steps)``, walked
+    once per worker and length. Each call returns its own deep copy of the run, so a module that
+    edits its run cannot change another's; only the MuJoCo spec (``run.sim.spec``, which cannot
+    be copied, and which no test edits) is shared."""
+    walks = {}
+
+    def get(steps: int):
+        if steps not in walks:
+            from mujoco_models.walkers.biped import WalkerDesign
+            from mujoco_models.walkers.params import GaitParams
+            from mujoco_models.walkers.run import walk
+
+            walks[steps] = walk(WalkerDesign(), GaitParams(), steps=steps)
+        run = walks[steps]
+        return copy.deepcopy(run, {id(run.sim.spec): run.sim.spec})
+
+    return get
 
 
 @pytest.hookimpl(tryfirst=True)

@@ -10,9 +10,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mujoco_models.walkers.biped import WalkerDesign
-from mujoco_models.walkers.params import GaitParams
-from mujoco_models.walkers.run import walk
 from reduced_model.biped import other_side
 from reduced_model.models import registry
 from reduced_model.models.protocol import ClosedLoopModel, ReducedWalkingModel, StepPrediction
@@ -50,8 +47,8 @@ class Persistence:
 
 
 @pytest.fixture(scope="module")
-def run():
-    return walk(WalkerDesign(), GaitParams(), steps=WARMUP + STEPS)
+def run(default_biped_walk):
+    return default_biped_walk(WARMUP + STEPS)
 
 
 def test_the_registry_lists_the_papers_models_and_refuses_what_is_not_one():

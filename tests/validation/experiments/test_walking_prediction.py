@@ -1,7 +1,8 @@
 """The causal one-step predictor, the shared controller laws, baselines and skill, and
 perturbation tests showing that every reported prediction metric can move.
 
-One short walk (8 warm-up + 6 compared steps, 30 % legs) is shared by the module."""
+One short walk (8 warm-up + 6 compared steps, 30 % legs) is shared by the module (and walked once
+with tests/reduced_model/test_models.py's: conftest's ``default_biped_walk``)."""
 
 from __future__ import annotations
 
@@ -38,8 +39,8 @@ NONE = CausalVariant("none", True)
 
 
 @pytest.fixture(scope="module")
-def run():
-    return walk(WalkerDesign(), GaitParams(), steps=WARMUP + STEPS)
+def run(default_biped_walk):
+    return default_biped_walk(WARMUP + STEPS)
 
 
 @pytest.fixture(scope="module")
