@@ -2,8 +2,12 @@
 never stale, verified, used only in a directory the user owns, and never a traceback.
 
 Every scenario runs in fresh subprocesses (a cache is what one process leaves for the next) on a
-copy of the kernel tree with a small probe kernel added (Theorem 1 on one block of states, through
-the real ``rhs_block``), so that each cold compile costs seconds, not the whole fixed-step kernel.
+copy of the kernel tree with a small probe kernel added, so that each cold compile costs seconds,
+not the whole fixed-step kernel. The scenarios about what a cache is keyed on (a clone elsewhere,
+an edited term of Theorem 1) use a probe through the real ``rhs_block`` (~6 s a cold compile);
+those about where a cache may be read or written (read-only, unwritable home, truncated entry,
+untrusted directories) use a light probe (a cross product through ``rolling.py``'s inline
+``cross``, so the probe still depends on another file of the tree), which compiles in ~1 s.
 """
 
 from __future__ import annotations
@@ -33,6 +37,22 @@ from .rolling import rhs_block
 @entry
 def probe(X, S, par, spin, nl, D):
     rhs_block(X, S, par, spin, nl, D)
+    return D
+"""
+
+#: The light probe: the same signature, the cross product of X's and S's first three rows (lane
+#: by lane) through ``rolling.py``'s inline ``cross``.
+LIGHT_PROBE = """
+from .jit import entry
+from .rolling import cross
+
+
+@entry
+def probe(X, S, par, spin, nl, D):
+    for i in range(nl):
+        D[i], D[nl + i], D[2 * nl + i] = cross(
+            X[i], X[nl + i], X[2 * nl + i], S[i], S[nl + i], S[2 * nl + i]
+        )
     return D
 """
 
@@ -70,11 +90,11 @@ TERM = "za0, za1, za2 = tg0 - IU[0] - c0 - k0, tg1 - IU[1] - c1 - k1, tg2 - IU[2
 DROPPED = "za0, za1, za2 = tg0 - IU[0] - k0, tg1 - IU[1] - k1, tg2 - IU[2] - k2"
 
 
-def _tree(root: Path, name: str, *, edit: bool = False) -> tuple[Path, str]:
-    """A copy of the kernel tree as package ``name`` under ``root`` (with the probe)."""
+def _tree(root: Path, name: str, *, edit: bool = False, probe: str = PROBE) -> tuple[Path, str]:
+    """A copy of the kernel tree as package ``name`` under ``root`` (with ``probe``)."""
     dst = root / name
     shutil.copytree(TREE, dst, ignore=shutil.ignore_patterns("__pycache__"))
-    (dst / "probe.py").write_text(PROBE)
+    (dst / "probe.py").write_text(probe)
     if edit:
         src = (dst / "rolling.py").read_text()
         assert src.count(TERM) == 1
@@ -97,21 +117,38 @@ def _run(tree, env_extra: dict, *, unprivileged=False):
     return json.loads(p.stdout.splitlines()[-1]), warn, p.stderr
 
 
-@pytest.fixture(scope="module")
-def populated(tmp_path_factory):
-    """A cache filled by one process from the copy ``k_orig``; its first (cold) result."""
+def _populate(tmp_path_factory, probe: str):
+    """A cache filled by one process from the copy ``k_orig`` with ``probe``; its first (cold)
+    result."""
     base = tmp_path_factory.mktemp("kc")
     (base / "src_a").mkdir()
-    tree = _tree(base / "src_a", "k_orig")
+    tree = _tree(base / "src_a", "k_orig", probe=probe)
     root = base / "cache"
     res, warn, _ = _run(tree, {cache.ENV: str(root)})
     assert res["misses"] == 1 and res["hits"] == 0 and not warn
     return base, tree, root, res
 
 
+@pytest.fixture(scope="module")
+def populated(tmp_path_factory):
+    """The cache of the probe through Theorem 1's ``rhs_block`` (:data:`PROBE`)."""
+    return _populate(tmp_path_factory, PROBE)
+
+
+@pytest.fixture(scope="module")
+def populated_light(tmp_path_factory):
+    """The cache of the light probe (:data:`LIGHT_PROBE`)."""
+    return _populate(tmp_path_factory, LIGHT_PROBE)
+
+
 def _copy_cache(populated, dst: Path) -> Path:
     shutil.copytree(populated[2], dst, symlinks=True)
     return dst
+
+
+def _key_dir(populated, root: Path) -> Path:
+    """The directory of ``populated``'s entries in its cache's copy at ``root``."""
+    return Path(populated[3]["path"].replace(str(populated[2]), str(root)))
 
 
 def test_key_is_the_content_not_the_path(tmp_path):
@@ -154,19 +191,19 @@ def test_an_edited_kernel_is_never_served_from_the_old_cache(populated, tmp_path
     assert again["hits"] == 1 and again["out"] == populated[3]["out"]
 
 
-def test_read_only_cache_is_loaded_and_misses_compile_in_memory(populated, tmp_path):
-    root = _copy_cache(populated, tmp_path / "c")
-    key_dir = Path(populated[3]["path"].replace(str(populated[2]), str(root)))
+def test_read_only_cache_is_loaded_and_misses_compile_in_memory(populated_light, tmp_path):
+    root = _copy_cache(populated_light, tmp_path / "c")
+    key_dir = _key_dir(populated_light, root)
     key_dir.chmod(0o500)
     try:
-        res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
-        assert res["hits"] == 1 and res["out"] == populated[3]["out"]
+        res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
+        assert res["hits"] == 1 and res["out"] == populated_light[3]["out"]
         assert len(warn) == 1 and "read-only" in warn[0], warn
         # an empty read-only root: nothing to load, compiled in memory, one warning line
         empty = tmp_path / "empty"
         empty.mkdir(mode=0o500)
-        res, warn, _ = _run(populated[1], {cache.ENV: str(empty)})
-        assert res["misses"] == 1 and res["out"] == populated[3]["out"]
+        res, warn, _ = _run(populated_light[1], {cache.ENV: str(empty)})
+        assert res["misses"] == 1 and res["out"] == populated_light[3]["out"]
         assert len(warn) == 1 and "compiled in memory" in warn[0], warn
         assert res["state"].startswith("in memory only")
         assert list(empty.iterdir()) == []
@@ -174,57 +211,57 @@ def test_read_only_cache_is_loaded_and_misses_compile_in_memory(populated, tmp_p
         key_dir.chmod(0o700)
 
 
-def test_unwritable_home_compiles_in_memory(populated, tmp_path):
+def test_unwritable_home_compiles_in_memory(populated_light, tmp_path):
     home = tmp_path / "home"
     home.mkdir(mode=0o500)
-    res, warn, _ = _run(populated[1], {"HOME": str(home)})
-    assert res["misses"] == 1 and res["out"] == populated[3]["out"]
+    res, warn, _ = _run(populated_light[1], {"HOME": str(home)})
+    assert res["misses"] == 1 and res["out"] == populated_light[3]["out"]
     assert len(warn) == 1 and str(home) in warn[0] and "compiled in memory" in warn[0], warn
     assert list(home.iterdir()) == []
     # a home below a file: the same
     (tmp_path / "afile").write_text("")
-    res, warn, _ = _run(populated[1], {"HOME": str(tmp_path / "afile" / "x")})
+    res, warn, _ = _run(populated_light[1], {"HOME": str(tmp_path / "afile" / "x")})
     assert res["misses"] == 1 and len(warn) == 1 and "compiled in memory" in warn[0], warn
 
 
-def test_a_truncated_entry_is_rebuilt(populated, tmp_path):
-    root = _copy_cache(populated, tmp_path / "c")
-    (data,) = Path(populated[3]["path"].replace(str(populated[2]), str(root))).glob("*.nbc")
+def test_a_truncated_entry_is_rebuilt(populated_light, tmp_path):
+    root = _copy_cache(populated_light, tmp_path / "c")
+    (data,) = _key_dir(populated_light, root).glob("*.nbc")
     blob = data.read_bytes()
     data.write_bytes(blob[: len(blob) // 2])
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
-    assert res["misses"] == 1 and res["out"] == populated[3]["out"]
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
+    assert res["misses"] == 1 and res["out"] == populated_light[3]["out"]
     assert len(warn) == 1 and "truncated or corrupted" in warn[0], warn
     assert len(data.read_bytes()) > len(blob) // 2  # rewritten
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
     assert res["hits"] == 1 and not warn
     # a truncated index: the same
     (index,) = data.parent.glob("*.nbi")
     index.write_bytes(index.read_bytes()[:10])
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
-    assert res["misses"] == 1 and res["out"] == populated[3]["out"] and len(warn) == 1, warn
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
+    assert res["misses"] == 1 and res["out"] == populated_light[3]["out"] and len(warn) == 1, warn
 
 
-def test_a_directory_others_can_write_is_refused(populated, tmp_path):
-    root = _copy_cache(populated, tmp_path / "c")
+def test_a_directory_others_can_write_is_refused(populated_light, tmp_path):
+    root = _copy_cache(populated_light, tmp_path / "c")
     root.chmod(0o777)
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
-    assert res["misses"] == 1 and res["hits"] == 0 and res["out"] == populated[3]["out"]
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
+    assert res["misses"] == 1 and res["hits"] == 0 and res["out"] == populated_light[3]["out"]
     assert len(warn) == 1 and "writable by group or others" in warn[0], warn
     root.chmod(0o700)
     # an entry file others can write is not loaded (and is replaced by a private one)
-    (data,) = Path(populated[3]["path"].replace(str(populated[2]), str(root))).glob("*.nbc")
+    (data,) = _key_dir(populated_light, root).glob("*.nbc")
     data.chmod(0o666)
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
     assert res["misses"] == 1 and len(warn) == 1 and "writable by group or others" in warn[0]
     assert stat.S_IMODE(data.stat().st_mode) == 0o600
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root to give the directory to another user")
-def test_a_directory_of_another_user_is_refused(populated, tmp_path):
-    root = _copy_cache(populated, tmp_path / "c")
+def test_a_directory_of_another_user_is_refused(populated_light, tmp_path):
+    root = _copy_cache(populated_light, tmp_path / "c")
     os.chown(root, 65534, 65534)
-    res, warn, _ = _run(populated[1], {cache.ENV: str(root)})
+    res, warn, _ = _run(populated_light[1], {cache.ENV: str(root)})
     assert res["misses"] == 1 and len(warn) == 1 and "owned by uid 65534" in warn[0], warn
 
 
