@@ -2,7 +2,9 @@
 the steps completed by strike ``k`` only (:func:`reduced_model.models.observed.observed_step`):
 
 * ``"persistence"`` (same foot): step ``k - 2``'s quantities, in its own step frame, put in step
-  ``k``'s frame. The skill of every model in the arena is against this one.
+  ``k``'s frame. The skill of every model in the arena is against this one; its closed loop
+  (:meth:`PersistenceModel.closed_loop`: the last two steps before the start repeated, each
+  placed where the previous one landed) is the reference of the closed loops.
 * ``"previous"``: step ``k - 1``'s, mirrored to the other foot (``y -> -y``; of a horizontal
   angular momentum ``L_x -> -L_x``).
 * ``"regression"``: a causal ridge regression, fitted at every ``k`` on the steps ``j < k``
@@ -38,13 +40,14 @@ from .observed import (
     VECTOR_QUANTITIES,
     has_point_state,
     observed_step,
+    other_foot,
     step_frame,
     struck_status,
     to_local,
     turned,
 )
 from .observed import to_world as _to_world_q
-from .protocol import StepPrediction
+from .protocol import ClosedLoopPrediction, StepPrediction
 from .registry import register
 
 __all__ = [
@@ -66,7 +69,8 @@ def _mirror(key: str, v: np.ndarray) -> np.ndarray:
 
 
 def _local_step(inputs: WalkInputs, j: int) -> dict | None:
-    """Step ``j`` observed, in its own frame, as if its stance were the left foot."""
+    """Step ``j`` observed, in its own frame, as if its stance were the left foot; ``turn_rad``:
+    the next step frame's yaw relative to this one's."""
     obs = observed_step(inputs, j)
     if obs is None:
         return None
@@ -76,6 +80,8 @@ def _local_step(inputs: WalkInputs, j: int) -> dict | None:
     out = {"step_time_s": obs["step_time_s"]}
     dh = math.remainder(obs["heading_rad"] - fr[1], math.tau)
     out["heading_rad"] = -dh if flip else dh
+    turn = math.remainder(step_frame(inputs.strikes[j + 1])[1] - fr[1], math.tau)
+    out["turn_rad"] = -turn if flip else turn
     for key in VECTOR_QUANTITIES:
         v = to_local(fr, key, obs[key])
         out[key] = _mirror(key, v) if flip else v
@@ -85,8 +91,13 @@ def _local_step(inputs: WalkInputs, j: int) -> dict | None:
 def _prediction(inputs: WalkInputs, k: int, local: dict) -> StepPrediction:
     """A step-``k`` prediction from quantities in a left-stance step frame (:func:`_local_step`)."""
     s = inputs.strikes[k]
-    fr = step_frame(s)
-    flip = s.stance == "right"
+    return _prediction_in(step_frame(s), s.stance, k, s.t_strike, local)
+
+
+def _prediction_in(fr, stance: str, k: int, t_strike: float, local: dict) -> StepPrediction:
+    """Step ``k`` of stance foot ``stance`` from strike time ``t_strike`` in step frame ``fr``,
+    from quantities in a left-stance step frame (:func:`_local_step`)."""
+    flip = stance == "right"
     world = {}
     for key in VECTOR_QUANTITIES:
         v = _mirror(key, local[key]) if flip else np.asarray(local[key], float)
@@ -94,9 +105,9 @@ def _prediction(inputs: WalkInputs, k: int, local: dict) -> StepPrediction:
     h = -local["heading_rad"] if flip else local["heading_rad"]
     return StepPrediction(
         index=k,
-        stance=s.stance,
-        t_strike=s.t_strike,
-        status=struck_status(s),
+        stance=stance,
+        t_strike=t_strike,
+        status=struck_status(stance),
         step_time_s=float(local["step_time_s"]),
         landing_xy_m=world["landing_xy_m"],
         com_next_m=world["com_next_m"],
@@ -138,6 +149,39 @@ class PersistenceModel:
             else:
                 out.append(_prediction(inputs, k, prev))
         return out
+
+    def closed_loop(self, inputs: WalkInputs, first: int, n_steps: int) -> ClosedLoopPrediction:
+        """The baseline walking on its own from strike ``first``, reading only the steps
+        completed by then: step ``first + i`` repeats step ``first - lag + (i mod lag)`` in its
+        own frame (mirrored for the other foot), each step frame placed at the previous step's
+        predicted landing point and turned by the repeated step's own turn; the strike times are
+        the sums of the predicted step times. The multi-step reference of the arena's closed
+        loops, as :meth:`predict_steps` is the one-step one."""
+        s0 = inputs.strikes.get(first)
+        if s0 is None:
+            raise ValueError(f"step {first} has no recorded heel strike")
+        steps, com, status = [], [], "ok"
+        if has_point_state(s0):
+            com.append(np.asarray(s0.com_m, float))
+        fr, stance, t = step_frame(s0) if has_point_state(s0) else None, s0.stance, s0.t_strike
+        for i in range(n_steps):
+            k, j = first + i, first - self.lag + i % self.lag
+            local = _local_step(inputs, j) if fr is not None else None
+            if local is None:
+                steps.append(StepPrediction(index=k, stance=stance, t_strike=t,
+                                            status=f"invalid_start:step {j} was not observed"))
+                status = f"step {k}: step {j} was not observed"
+                break
+            p = _prediction_in(fr, stance, k, t, local)
+            steps.append(p)
+            com.append(p.com_next_m)
+            turn = -local["turn_rad"] if stance == "right" else local["turn_rad"]
+            fr = (np.asarray(p.landing_xy_m, float), math.remainder(fr[1] + turn, math.tau))
+            stance, t = other_foot(stance), t + p.step_time_s
+        return ClosedLoopPrediction(
+            first=first, n_steps=n_steps, steps=tuple(steps), status=status,
+            com_strike=tuple(com),
+        )  # fmt: skip
 
 
 #: the features of a strike for the regression: CoM - contact (3) and CoM velocity (3), local
@@ -235,7 +279,7 @@ class SameTimingModel:
             fk, fb = step_frame(s), step_frame(b)
             out.append(StepPrediction(
                 index=k, stance=s.stance, t_strike=s.t_strike,
-                status=struck_status(s),
+                status=struck_status(s.stance),
                 vcom_post_m_s=v_pre + turned(np.asarray(b.vcom_post_m_s) - vb, fb, fk),
                 L_contact_post=L_pre + turned(np.asarray(b.L_contact_post) - Lb, fb, fk),
             ))  # fmt: skip

@@ -83,10 +83,15 @@ def turned(v, frm, to) -> np.ndarray:
     return v
 
 
-def struck_status(s: StrikeState) -> str:
-    """The status of a prediction of the step starting at ``s`` that ends at the other foot's
+def other_foot(stance: str) -> str:
+    """The swing foot of a step on ``stance``: ``"left"`` or ``"right"``."""
+    return "left" if stance == "right" else "right"
+
+
+def struck_status(stance: str) -> str:
+    """The status of a prediction of a step on ``stance`` that ends at the other foot's
     strike."""
-    return strike_reason("left" if s.stance == "right" else "right")
+    return strike_reason(other_foot(stance))
 
 
 def observed_step(inputs: WalkInputs, j: int) -> dict | None:

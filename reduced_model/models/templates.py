@@ -39,7 +39,7 @@ from ..control import laws
 from ..templates import alip, lip
 from ..templates.timing import StepTimeRule, step_time
 from ..walking.inputs import StrikeState, WalkInputs
-from .observed import has_point_state, previous_durations, struck_status
+from .observed import has_point_state, other_foot, previous_durations, struck_status
 from .protocol import ClosedLoopPrediction, StepPrediction
 from .registry import register
 
@@ -116,7 +116,7 @@ class TemplateModel:
         off = _rotz(-math.atan2(R0[1, 0], R0[0, 0])) @ (
             np.asarray(s0.contact_m)[:2] - np.asarray(s0.H_w_foot)[:2, 3]
         )
-        stance = "left" if s.stance == "right" else "right"
+        stance = other_foot(s.stance)
         if stance != s0.stance:
             off = off * np.array([1.0, -1.0])
         contact = np.array([p.landing_xy_m[0], p.landing_xy_m[1], s0.contact_m[2]])
@@ -189,7 +189,7 @@ class TemplateModel:
             index=k,
             stance=s.stance,
             t_strike=s.t_strike,
-            status=struck_status(s),
+            status=struck_status(s.stance),
             step_time_s=float(T),
             landing_xy_m=land,
             com_next_m=com_next,

@@ -169,6 +169,79 @@ def test_previous_is_exact_on_a_mirror_symmetric_gait():
         assert p.heading_rad == pytest.approx(math.atan2(d[1], d[0]), abs=1e-12)
 
 
+def _turning_gait(n, turn=0.08):
+    """A gait turning by ``turn`` rad a step whose right and left steps differ but repeat with
+    period 2 in their own step frames (positions, velocities, the momentum about the CoM, step
+    times, the next foot's place and yaw): persistence's closed loop is exact on it."""
+    strikes, t, o, psi = [], 0.0, np.zeros(2), 0.3
+    for k in range(n):
+        right = k % 2 == 0
+        side, extra = (-1.0, 0.03) if right else (1.0, 0.0)
+        R = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
+        com = o + R @ [0.05, -side * 0.08 + extra]
+        v = R @ [0.5 + extra, -side * 0.1]
+        L = [*(R @ [0.4 * side, 1.5 + extra]), 0.2]
+        strikes.append(_strike(k, t, [*com, 0.8], [*v, -0.02], [*o, 0.0], psi=psi, L_com=L))
+        t += 0.4 + extra
+        o = o + R @ [0.2 + extra, -side * 0.2]
+        psi += turn + (0.02 if right else 0.0)
+    return _inputs(strikes)
+
+
+def _truth(inp, k):
+    """Step ``k`` as the strikes observe it (the arena's truth)."""
+    a, b = inp.strikes[k], inp.strikes[k + 1]
+    d = b.com_m - a.com_m
+    return {
+        "step_time_s": b.t_strike - a.t_strike, "com_next_m": b.com_m,
+        "vcom_next_m_s": b.P_world[3:] / M, "landing_xy_m": b.contact_m[:2],
+        "L_stance_next_xy": (b.P_world[:3] - np.cross(a.contact_m, b.P_world[3:]))[:2],
+        "heading_rad": math.atan2(d[1], d[0]),
+    }  # fmt: skip
+
+
+def test_persistence_walks_a_turning_period_two_gait_exactly_from_its_start():
+    """Closed loop from strike 5: every later step is predicted from steps 3 and 4 only, each
+    placed where the previous predicted one landed, and matches the gait; changing every strike
+    after the start changes nothing."""
+    inp = _turning_gait(14)
+    cl = PERSISTENCE.closed_loop(inp, 5, 7)
+    assert cl.status == "ok" and [p.index for p in cl.steps] == list(range(5, 12))
+    assert [p.stance for p in cl.steps] == [inp.strikes[k].stance for k in range(5, 12)]
+    for p in cl.steps:
+        want = _truth(inp, p.index)
+        assert p.t_strike == pytest.approx(inp.strikes[p.index].t_strike, abs=1e-12)
+        assert p.heading_rad == pytest.approx(want.pop("heading_rad"), abs=1e-12)
+        assert p.step_time_s == pytest.approx(want.pop("step_time_s"), abs=1e-12)
+        for key, v in want.items():
+            np.testing.assert_allclose(getattr(p, key), v, atol=1e-10, err_msg=key)
+    np.testing.assert_allclose(cl.com_strike[-1], inp.strikes[12].com_m, atol=1e-10)
+    # causal: the strikes after the start are never read
+    future = {k: s for k, s in inp.strikes.items() if k <= 5}
+    future.update({k: _strike(k, 9.0 + k, [5, 5, 0.8], [2, 0, 0], [5, 5, 0]) for k in range(6, 14)})
+    again = PERSISTENCE.closed_loop(_inputs(list(future.values())), 5, 7)
+    for p, q in zip(cl.steps, again.steps, strict=True):
+        np.testing.assert_array_equal(p.com_next_m, q.com_next_m)
+    # step k-1 repeated (mirrored) drifts off the turning gait within a few steps
+    prev = PREVIOUS.closed_loop(inp, 5, 7)
+    assert np.linalg.norm(prev.steps[-1].landing_xy_m - inp.strikes[12].contact_m[:2]) > 0.05
+
+
+def test_previous_walks_a_mirror_symmetric_gait_exactly_and_a_missing_step_stops_it():
+    inp = _periodic_gait(10, period2_only=False)
+    cl = PREVIOUS.closed_loop(inp, 3, 5)
+    assert cl.status == "ok"
+    for p in cl.steps:
+        np.testing.assert_allclose(p.landing_xy_m, _truth(inp, p.index)["landing_xy_m"],
+                                   atol=1e-12)  # fmt: skip
+    gap = _inputs([s for k, s in inp.strikes.items() if k != 1])
+    stopped = PERSISTENCE.closed_loop(gap, 3, 4)
+    assert stopped.failed and "step 1 was not observed" in stopped.status
+    assert len(stopped.steps) == 1 and not stopped.steps[0].struck
+    with pytest.raises(ValueError, match="step 30 has no recorded heel strike"):
+        PERSISTENCE.closed_loop(inp, 30, 2)
+
+
 def test_the_regression_uses_only_earlier_steps_and_learns_a_linear_law():
     rng = np.random.default_rng(3)
     strikes, t = [], 0.0

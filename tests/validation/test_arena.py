@@ -14,7 +14,7 @@ import pytest
 
 from reduced_model.models.registry import get_model
 from validation.cli import main
-from validation.experiments.arena.leaderboard import leaderboard, step_errors
+from validation.experiments.arena.leaderboard import closed_loop_errors, leaderboard, step_errors
 from validation.experiments.arena.logs import (
     BUNDLED_DIR,
     BUNDLED_REPEATS,
@@ -101,6 +101,29 @@ def test_skill_is_one_minus_the_ratio_to_persistence(logs):
     assert row.skill_vs_persistence == pytest.approx(np.mean(skills), rel=1e-12)
     assert row.skill_ci_low <= row.skill_vs_persistence <= row.skill_ci_high
     assert row.failures == 0
+
+
+def test_closed_loop_skill_is_against_persistences_own_closed_loop(logs):
+    """At every horizon, a closed loop's skill is ``1 - e / e_persistence`` with persistence
+    walking on its own from the same strike (recomputed here from the per-step errors);
+    persistence's closed loop at horizon 1 is its one-step prediction of the first step."""
+    lg = [x for x in logs if x.entry["case"] == "steady" and x.entry["leg_share"] == 0.3]
+    lip, ref = get_model("lip"), get_model("persistence")
+    board = leaderboard(lg, [lip, ref], reference=ref, horizon=3)
+    closed = board[(board["mode"] == "closed-loop") & (board.metric == "landing_mm")]
+    assert sorted(closed[closed.model == "lip"].horizon) == [1, 2, 3]
+    assert np.allclose(closed[closed.model == "persistence"].skill_vs_persistence, 0.0)
+    for h in (1, 2, 3):
+        row = closed[(closed.model == "lip") & (closed.horizon == h)].iloc[0]
+        skills = []
+        for x in lg:
+            a = closed_loop_errors(x, lip, 3).set_index("horizon")["landing_mm"]
+            b = closed_loop_errors(x, ref, 3).set_index("horizon")["landing_mm"]
+            skills.append(1 - a[h] / b[h])
+        assert row.skill_vs_persistence == pytest.approx(np.mean(skills), rel=1e-12)
+    first = closed_loop_errors(lg[0], ref, 1).iloc[0]
+    one = step_errors(lg[0], ref).set_index("step").loc[first.step]
+    assert first.landing_mm == pytest.approx(one.landing_mm, abs=1e-9)
 
 
 @pytest.mark.parametrize("name", ["lip", "alip"])

@@ -53,3 +53,7 @@ def test_the_leaderboard_is_stored_and_read_back_until_its_inputs_change(tmp_pat
     monkeypatch.setattr("validation.experiments.studies.table.code_hash", lambda: "edited")
     R.run_report_arena(folder)
     assert len(calls) == 4
+    # so is the closed loops' horizon
+    monkeypatch.setattr(R, "REPORT_HORIZON", R.REPORT_HORIZON + 1)
+    R.run_report_arena(folder)
+    assert len(calls) == 5

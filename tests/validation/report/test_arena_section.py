@@ -239,6 +239,46 @@ def _cell(model, robot, case, share, metric, err, failures=0):
             "skill_ci_low": math.nan, "skill_ci_high": math.nan}  # fmt: skip
 
 
+def _closed(model, h, err, skill, failures=0, metric="landing_mm"):
+    row = _cell(model, "biped", "steady", 0.3, metric, err, failures)
+    sk, slo, shi = skill
+    row.update(mode="closed-loop", horizon=h, skill_vs_persistence=sk, skill_ci_low=slo,
+               skill_ci_high=shi, scored_steps=3)  # fmt: skip
+    return row
+
+
+def test_walking_on_its_own_is_read_at_the_last_horizon_on_a_planted_table():
+    """(d): the table has a column per horizon with the error and the skill; the text counts,
+    at the last horizon, the cells where a model's skill interval lies above 0, below it, and
+    its failed steps; moving the planted interval across 0 flips the count both ways."""
+    def board(lo, hi):
+        rows = [_cell("lip", "biped", "steady", 0.3, "landing_mm", (5.0, 4.0, 6.0))]
+        for h in (1, 2, 3):
+            rows.append(_closed("persistence", h, (10.0 * h, 9.0 * h, 11.0 * h), (0, 0, 0)))
+            rows.append(_closed("lip", h, (4.0 * h, 3.0 * h, 5.0 * h), (0.5, lo, hi)))
+            rows.append(_closed("paper", h, (20.0, 19.0, 21.0), (-1.0, -1.5, -0.5),
+                                failures=1 if h == 3 else 0))  # fmt: skip
+        return vr.arena_result(pd.DataFrame(rows))
+
+    above = board(0.3, 0.7)
+    tab = arena.closed_loop_table(above).set_index("model")
+    assert list(tab.columns) == ["where", "metric", "h=1", "h=2", "h=3", "failed"]
+    assert tab.loc["lip", "h=3"] == "12 [+0.50]" and tab.loc["paper", "failed"] == "1 of 9"
+    text = arena.section(above, None).text
+    assert "up to 3 steps" in text and "at step 3, lip keeps a skill in 1 of 1" in text
+    assert "lip keeps a skill in 1 of 1 (robot, case, metric) cells, loses to it in 0" in text
+    assert ("paper keeps a skill in 0 of 1 (robot, case, metric) cells, loses to it in 1, "
+            "fails steps in 1") in text
+    overlap = arena.section(board(-0.2, 0.7), None).text
+    assert "lip keeps a skill in 0 of 1 (robot, case, metric) cells, loses to it in 0" in overlap
+    below = arena.section(board(-0.9, -0.1), None).text
+    assert "lip keeps a skill in 0 of 1 (robot, case, metric) cells, loses to it in 1" in below
+    one_step = vr.arena_result(pd.DataFrame([_cell("lip", "g1", "steady", None, "landing_mm",
+                                                   (5.0, 4.0, 6.0))]))  # fmt: skip
+    assert "**(d) Walking on its own:** not measured" in arena.section(one_step, None).text
+    assert not len(arena.closed_loop_table(one_step))
+
+
 def test_the_paper_against_the_better_template_on_a_planted_table():
     rows = []
     plan = {  # metric -> (paper, lip, alip)
@@ -278,6 +318,7 @@ def test_the_report_scores_every_registered_model(monkeypatch, tmp_path):
 
     def fake(folder, models, **kw):
         seen["folder"], seen["models"] = folder, [m.name for m in models]
+        seen["horizon"] = kw.get("horizon")
         return SimpleNamespace(leaderboard=pd.DataFrame({"model": ["m"]}))
 
     shutil.copy(BUNDLED_DIR / "manifest.json", tmp_path / "manifest.json")
@@ -285,6 +326,7 @@ def test_the_report_scores_every_registered_model(monkeypatch, tmp_path):
     monkeypatch.setattr(arena_result, "run_arena", fake)
     assert arena_result.run_report_arena(tmp_path).leaderboard["model"].tolist() == ["m"]
     assert seen["models"] == model_names() and seen["folder"] == tmp_path
+    assert seen["horizon"] == arena_result.REPORT_HORIZON > 1
 
 
 def test_bad_input_is_refused_naming_the_value(result):

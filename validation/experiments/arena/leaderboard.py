@@ -16,7 +16,10 @@ strike (its errors there are missing, never averaged as successes); a metric the
 predicts is ``predicted = False`` (shown as "not predicted").
 
 Closed-loop models (:class:`~reduced_model.models.protocol.ClosedLoopModel`) also walk on their
-own from the first scored strike: metric ``closed_<metric>@h`` is the error at the ``h``-th step.
+own from the first scored strike (``mode`` "closed-loop", ``horizon`` h: the error at the h-th
+step); their skill is against the reference's own closed loop at the same step (persistence's:
+the last two steps before the start repeated, each placed where the previous one landed), so
+both read only what was known at the start.
 """
 
 from __future__ import annotations
@@ -222,6 +225,12 @@ def leaderboard(
     groups = ["robot", "case", "leg_share"]
     one, closed = [], []
     ref = pd.concat([step_errors(lg, reference) for lg in logs], ignore_index=True)
+    walks = horizon > 0 and isinstance(reference, ClosedLoopModel)
+
+    def closed_errors(model):
+        return pd.concat([closed_loop_errors(lg, model, horizon) for lg in logs], ignore_index=True)
+
+    ref_closed = closed_errors(reference) if walks else None
     for model in models:
         say(f"scoring {model.name}")
         e = ref if model.name == reference.name else pd.concat(
@@ -229,18 +238,12 @@ def leaderboard(
         )  # fmt: skip
         one.append(e)
         if horizon > 0 and isinstance(model, ClosedLoopModel):
-            closed.append(
-                pd.concat(
-                    [closed_loop_errors(lg, model, horizon) for lg in logs], ignore_index=True
-                )
-            )
+            same = walks and model.name == reference.name
+            closed.append(ref_closed if same else closed_errors(model))
     rows = []
     for e in one:
         for key, g in e.groupby(["model", "label", *groups], dropna=False):
-            r_g = ref
-            for col, val in zip(groups, key[2:], strict=True):
-                same = r_g[col] == val if pd.notna(val) else r_g[col].isna()
-                r_g = r_g[same]
+            r_g = _in_group(ref, dict(zip(groups, key[2:], strict=True)))
             n_steps = len(g)
             for metric, (_f, unit, _s) in METRICS.items():
                 predicted = bool(g[f"{metric}:predicted"].any())
@@ -252,15 +255,26 @@ def leaderboard(
                 rows.append(row)
     for e in closed:
         for key, g in e.groupby(["model", "label", *groups, "horizon"], dropna=False):
+            r_g = None
+            if ref_closed is not None:
+                r_g = _in_group(ref_closed, dict(zip([*groups, "horizon"], key[2:], strict=True)))
             for metric, (_f, unit, _s) in METRICS.items():
                 if not g[f"{metric}:predicted"].any():
                     continue
                 row = dict(zip(["model", "label", *groups, "horizon"], key, strict=True))
                 row.update(metric=metric, unit=unit, mode="closed-loop", predicted=True,
                            scored_steps=len(g), failures=int(g["failed"].sum()))  # fmt: skip
-                row.update(_summarise(g, None, metric))
+                row.update(_summarise(g, r_g, metric))
                 rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _in_group(errors: pd.DataFrame, values: dict) -> pd.DataFrame:
+    """The rows of ``errors`` whose columns hold ``values`` (a missing value matches a missing
+    one: a humanoid's leg share)."""
+    for col, val in values.items():
+        errors = errors[errors[col] == val if pd.notna(val) else errors[col].isna()]
+    return errors
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ __all__ = [
     "run_report_arena",
     "leaderboard_key",
     "STORED_NAME",
+    "REPORT_HORIZON",
     "arena_checks",
     "MIN_REPEATS",
 ]
@@ -98,6 +99,8 @@ def run_arena(folder: Path | str, models, *, horizon: int = 0, progress=None) ->
 
 #: The stored leaderboard of the report's arena, beside the logs it scores.
 STORED_NAME = "leaderboard.parquet"
+#: The steps the report's closed loops walk on their own from the first scored strike.
+REPORT_HORIZON = 4
 _META_KEY = b"testbed.arena"
 
 
@@ -156,20 +159,21 @@ def _write_stored(path: Path, board: pd.DataFrame, key: dict) -> None:
 
 def run_report_arena(folder: Path | str = BUNDLED_DIR, *, progress=None) -> ArenaResult:
     """The report's arena: every registered model (:func:`reduced_model.models.registry.models`)
-    scored one step ahead on the dataset in ``folder`` (default: the bundled logs,
+    scored one step ahead, and the closed-loop models walking on their own for
+    :data:`REPORT_HORIZON` steps, on the dataset in ``folder`` (default: the bundled logs,
     ``reports/arena``), no MuJoCo re-run. The leaderboard is stored beside the logs
     (:data:`STORED_NAME`, with its :func:`leaderboard_key`) and read back while its key holds:
     scored again only when the logs, the scoring code or the models changed."""
     say = progress or (lambda m: None)
     models = registered_models()
     folder = Path(folder)
-    key = leaderboard_key(folder, models)
+    key = {**leaderboard_key(folder, models), "horizon": REPORT_HORIZON}
     path = folder / STORED_NAME
     board = _read_stored(path, key)
     logs = read_dataset(folder)
     if board is None:
         say(f"arena: scoring {len(models)} models on {len(logs)} logs (no fresh {STORED_NAME})")
-        res = run_arena(folder, list(models.values()), progress=progress)
+        res = run_arena(folder, list(models.values()), horizon=REPORT_HORIZON, progress=progress)
         try:
             _write_stored(path, res.leaderboard, key)
         except OSError as exc:  # a read-only checkout: the result stands, unstored

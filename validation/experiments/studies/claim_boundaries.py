@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from ...results import Check, CheckSet
-from .boundary import Bound, BoundaryResult, ContourResult, Crossing, Status
+from .boundary import BoundaryResult, ContourResult, Crossing, Status
 from .sensitivity import SensitivityResult
 from .spec import Study, load_study
 from .store import StoredStudy, load_or_run, stored_studies

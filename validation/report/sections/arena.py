@@ -11,7 +11,9 @@ here from the leaderboard's rows:
 - (a) does ALIP predict the next CoM velocity better than LIP with heavy legs: decided by the
   verdict row ``alip_heavy_legs``'s own criterion (:data:`validation.report.claims.CLAIMS`);
 - (b) which model predicts MuJoCo best per robot and metric (:func:`best_table`);
-- (c) does the paper's rolling foot beat the point-foot templates (:func:`paper_vs_templates`).
+- (c) does the paper's rolling foot beat the point-foot templates (:func:`paper_vs_templates`);
+- (d) walking on its own from the first scored strike, how the error grows with the horizon and
+  which models keep a skill over persistence's own closed loop (:func:`closed_loop_table`).
 
 Ranking: a model that failed some scored steps of a cell (its error averages only the steps it
 struck) ranks behind every model that failed none there, whatever its error; a model that does
@@ -41,6 +43,7 @@ __all__ = [
     "best_table",
     "best_pivot",
     "paper_vs_templates",
+    "closed_loop_table",
     "TEMPLATES",
 ]
 
@@ -188,6 +191,31 @@ def paper_vs_templates(result: ArenaResult) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def closed_loop_table(result: ArenaResult, metrics=OVERVIEW_METRICS) -> pd.DataFrame:
+    """The closed loops (every model that walks on its own from the first scored strike) per
+    robot, case, leg share, metric and model: one column per horizon ``h`` (the h-th step), each
+    the error (mean over the seeded repeats) and, in brackets, the skill against persistence's
+    own closed loop; ``failed``: the failed (or not reached) of scored steps over every horizon.
+    Empty without closed-loop rows."""
+    b = result.leaderboard
+    c = b[(b["mode"] == "closed-loop") & b["metric"].isin(metrics)] if "mode" in b else b
+    if not len(c):
+        return pd.DataFrame()
+    c = c.assign(where=[_where(r) for r in c.assign(leg_share_pct=c["leg_share"].map(_pct))
+                        .itertuples()])  # fmt: skip
+    rows = []
+    for (where, metric, model), g in c.groupby(["where", "metric", "model"], sort=False):
+        row = {"where": where, "metric": metric, "model": model}
+        for r in g.sort_values("horizon").itertuples():
+            sk = "" if pd.isna(r.skill_vs_persistence) else f" [{r.skill_vs_persistence:+.2f}]"
+            row[f"h={int(r.horizon)}"] = f"{num(r.error, '', 3)}{sk}"
+        row["failed"] = f"{int(g['failures'].sum())} of {int(g['scored_steps'].sum())}"
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    out["_o"] = out["metric"].map({m: i for i, m in enumerate(_ORDER)})
+    return out.sort_values(["_o", "where"], kind="stable").drop(columns="_o").reset_index(drop=True)
+
+
 # ----------------------------------------------------------------------------------------------
 # the answers, in words
 # ----------------------------------------------------------------------------------------------
@@ -261,6 +289,30 @@ def _answer_c(cmp: pd.DataFrame) -> str:
             "disjoint 95 % intervals): " + "; ".join(parts) + ".")  # fmt: skip
 
 
+def _answer_d(result: ArenaResult) -> str:
+    """Question (d): at the last horizon, which models keep a skill over persistence's closed
+    loop (interval wholly above 0) and which fail steps, counted over the cells."""
+    b = result.leaderboard
+    c = b[(b["mode"] == "closed-loop")] if "mode" in b else b
+    if not len(c):
+        return ("**(d) Walking on its own:** not measured (the leaderboard has no closed-loop "
+                "rows).")  # fmt: skip
+    H = int(c["horizon"].max())
+    last = c[(c["horizon"] == H) & (c["model"] != result.reference)]
+    parts = []
+    for model, g in last.groupby("model", sort=False):
+        cells = len(g)
+        above = int((g["skill_ci_low"] > 0).sum())
+        below = int((g["skill_ci_high"] < 0).sum())
+        failed = int((g["failures"] > 0).sum())
+        parts.append(f"{model} keeps a skill in {above} of {cells} (robot, case, metric) cells, "
+                     f"loses to it in {below}" + (f", fails steps in {failed}" if failed else ""))
+    return (f"**(d) Walking on its own** (each closed-loop model from the first scored strike, "
+            f"reading nothing after it, up to {H} steps; skill against persistence walking on "
+            f"its own from the same strike, table below): at step {H}, " + "; ".join(parts)
+            + ".")  # fmt: skip
+
+
 def _failures_text(b: pd.DataFrame) -> str:
     f = b[b["failures"] > 0].drop_duplicates(["model", *_GROUP])
     if not len(f):
@@ -297,6 +349,7 @@ def section(result: ArenaResult, fig_dir: Path | str | None = None) -> Section:
         _answer_a(result),
         _answer_b(best),
         _answer_c(cmp),
+        _answer_d(result),
         _failures_text(b),
     ])  # fmt: skip
     sec = Section("arena", "Reduced-model arena: every registered model on the stored MuJoCo "
@@ -311,6 +364,12 @@ def section(result: ArenaResult, fig_dir: Path | str | None = None) -> Section:
         ("(c) The paper's models against the better point-foot template (LIP, ALIP), per cell "
          "both predict; template_over_paper: the template's error over the paper model's", cmp),
     ]  # fmt: skip
+    closed = closed_loop_table(result)
+    if len(closed):
+        sec.tables.append((
+            "(d) Walking on its own from the first scored strike: the error at the h-th step, "
+            "mean over the seeded repeats, and in brackets the skill against persistence "
+            "walking on its own from the same strike (unit: the metric's)", closed))  # fmt: skip
     sec.checks = list(result.checks)
     if fig_dir is not None:
         from ...limits import output_file
