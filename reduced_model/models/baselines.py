@@ -160,13 +160,17 @@ class PersistenceModel:
         s0 = inputs.strikes.get(first)
         if s0 is None:
             raise ValueError(f"step {first} has no recorded heel strike")
-        steps, com, status = [], [], "ok"
-        if has_point_state(s0):
-            com.append(np.asarray(s0.com_m, float))
-        fr, stance, t = step_frame(s0) if has_point_state(s0) else None, s0.stance, s0.t_strike
+        if not has_point_state(s0):
+            why = "the strike has no CoM, contact point or mass"
+            return ClosedLoopPrediction(
+                first=first, n_steps=n_steps, status=f"step {first}: {why}",
+                steps=(_fail(inputs, first, why),),
+            )  # fmt: skip
+        steps, com, status = [], [np.asarray(s0.com_m, float)], "ok"
+        fr, stance, t = step_frame(s0), s0.stance, s0.t_strike
         for i in range(n_steps):
             k, j = first + i, first - self.lag + i % self.lag
-            local = _local_step(inputs, j) if fr is not None else None
+            local = _local_step(inputs, j)
             if local is None:
                 steps.append(StepPrediction(index=k, stance=stance, t_strike=t,
                                             status=f"invalid_start:step {j} was not observed"))

@@ -10,8 +10,9 @@ states, whose cost was its call overhead (about 1 ms a right-hand side against a
 microseconds compiled). The two agree to rounding (``tests/reduced_model/test_compiled_steps.py``).
 
 The kernel assumes what the compiled method's other kernels assume: an ellipsoid stance sole
-(the same in every phase's body frame, :class:`~reduced_model.solvers.base.StepBatch` checks
-that) and gravity along the floor's normal.
+with a bounded usable surface (the same in every phase's body frame,
+:class:`~reduced_model.solvers.base.StepBatch` checks that) and gravity along the floor's
+normal.
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ def why_not(batch: StepBatch) -> str | None:
     foot = batch.phases[0].body.foot(batch.phases[0].stance)
     if not isinstance(foot, EllipsoidFoot) or np.ndim(foot.semi_axes) != 1:
         return f"the stance sole is a {type(foot).__name__}, not a single EllipsoidFoot"
+    if foot.whole_surface:
+        return "the stance sole is usable over its whole surface"
     if np.ndim(batch.g) != 0:
         return "an inclined floor (gravity vector) is not in the compiled kernel"
     return None
@@ -58,8 +61,8 @@ class _Terms:
 
 
 class _CompiledBatch(StepEvaluator):
-    """:class:`~reduced_model.solvers.numpy_steps.StepEvaluator` with Theorem 1, the floor's force, the
-    contact point and the margin from the kernel."""
+    """:class:`~reduced_model.solvers.numpy_steps.StepEvaluator` with Theorem 1, the floor's
+    force, the contact point and the margin from the kernel."""
 
     def __init__(self, batch: StepBatch):
         super().__init__(batch)

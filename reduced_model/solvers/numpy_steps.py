@@ -6,12 +6,14 @@ foot reaches the floor, integrated together with classical RK4 at a fixed step
 Each step is a :class:`~reduced_model.solvers.base.StancePhase` with its own locked inertia; the
 law (:class:`~reduced_model.solvers.base.PhaseLaw`) supplies the applied wrench (a push-off, a
 measured hip wrench) and, if it moves the swing foot, where the landing sole is. The pieces: the
-batch's stacked bodies and the law's wrench (:class:`StepEvaluator`), the RK4 step (:meth:`StepEvaluator.rk4`,
-the classical tableau written out: the order of its operations is that of the reference numbers),
-the landing-foot event (:meth:`StepEvaluator.landing_height`) and the other stop checks
-(:meth:`StepEvaluator.checks`), the secant refinement of a strike (:func:`_refine_strike`) and the loop
-(:func:`integrate_steps`). Checked against the adaptive reference
-:func:`reduced_model.solvers.simulate` in ``tests/test_walking.py``.
+batch's stacked bodies and the law's wrench (:class:`StepEvaluator`), the RK4 step
+(:meth:`StepEvaluator.rk4`, the classical tableau written out: the order of its operations is
+that of the reference numbers), the landing-foot event (:meth:`StepEvaluator.landing_height`)
+and the other stop checks (:meth:`StepEvaluator.checks`), the secant refinement of a strike
+(:func:`_refine_strike`) and the loop (:func:`integrate_steps`). The compiled method runs the
+same loop with its own evaluator of Theorem 1 (:mod:`reduced_model.solvers.compiled_steps`).
+Checked against the adaptive reference :func:`reduced_model.solvers.simulate` in
+``tests/validation/experiments/test_walking.py``.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ height) that must move each template's prediction."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -240,6 +241,10 @@ def test_previous_walks_a_mirror_symmetric_gait_exactly_and_a_missing_step_stops
     assert len(stopped.steps) == 1 and not stopped.steps[0].struck
     with pytest.raises(ValueError, match="step 30 has no recorded heel strike"):
         PERSISTENCE.closed_loop(inp, 30, 2)
+    bare = dict(inp.strikes)
+    bare[3] = dataclasses.replace(bare[3], com_m=None)
+    cut = PERSISTENCE.closed_loop(_inputs(list(bare.values())), 3, 4)
+    assert cut.failed and "no CoM, contact point or mass" in cut.status and not cut.com_strike
 
 
 def test_the_regression_uses_only_earlier_steps_and_learns_a_linear_law():

@@ -153,6 +153,11 @@ def test_the_steps_operation_says_what_it_cannot_run():
     assert resolve("auto", sloped) is METHODS["numpy"]
     with pytest.raises(ValueError, match="'compiled' cannot run this case: an inclined floor"):
         simulate_steps([ph], law=FixedFeet(), method="compiled", g=np.array([0.5, 0.0, -9.79]))
+    whole = EllipsoidFoot([0.15, 0.12, 0.025], [0.0, 0.0, 0.025], max_tilt_deg=180.0)
+    round_body = RigidBody(22.0, [0.01, 0.05, 0.45], np.diag([1.0, 1.2, 0.4]),
+                           {"r": whole, "l": other})  # fmt: skip
+    ph3 = StancePhase(round_body, "r", "l", y0, 0.0, ph.push_axis)
+    assert resolve("auto", StepBatch(phases=(ph3,), law=FixedFeet())) is METHODS["numpy"]
     moved = RigidBody(22.0, [0.01, 0.05, 0.45], np.diag([1.0, 1.2, 0.4]),
                       {"r": other, "l": foot})  # fmt: skip
     ph2 = StancePhase(moved, "r", "l", y0, 0.0, ph.push_axis)

@@ -25,9 +25,10 @@ ROWS = 33
 @entry
 def phase_terms(Y, PAR, SEMI, spin, WA, OUT):
     """Row ``i`` of ``OUT`` (``(n, ROWS)``): Theorem 1 at state ``Y[i]`` (``(n, 12)``; ``w2``
-    ignored unless ``spin``) of the body ``PAR[i]`` (``(n, PAR_LEN)``, :func:`~.compiled.pack_model`)
-    on the stance sole of semi-axes ``SEMI`` (3), with the applied wrench ``WA[i]`` (body frame,
-    about the body origin: torque, then force)."""
+    ignored unless ``spin``) of the body ``PAR[i]`` (``(n, PAR_LEN)``,
+    :func:`reduced_model.solvers.kernel_params.pack_model`) on the stance sole of semi-axes
+    ``SEMI`` (3), with the applied wrench ``WA[i]`` (body frame, about the body origin: torque,
+    then force)."""
     a0, a1, a2 = SEMI[0], SEMI[1], SEMI[2]
     for i in range(Y.shape[0]):
         y, par, w = Y[i], PAR[i], WA[i]
