@@ -138,3 +138,15 @@ def test_the_reduced_walker_takes_the_same_steps_on_both(variant, spin):
             np.testing.assert_allclose(ca.trail, cb.trail, rtol=0, atol=TOL)
             assert ca.push_off_work_J == pytest.approx(cb.push_off_work_J, abs=TOL)
     assert n_steps >= 2
+
+
+def test_the_harness_bench_times_both_formulations_on_the_same_steps():
+    """``python -m validation.experiments.bench.harness``'s table 4, at its smallest: both
+    formulations take the same steps (to rounding) and each has a CPU time."""
+    from validation.experiments.bench.harness import walking_steps
+
+    row = walking_steps(n_strikes=2, n_steps=1, repeats=1).iloc[0]
+    assert row.steps >= 1
+    assert row.numpy_cpu_s > 0 and row.compiled_cpu_s > 0
+    assert row.speedup_cpu == pytest.approx(row.numpy_cpu_s / row.compiled_cpu_s, rel=1e-12)
+    assert row.max_step_time_diff_s < TOL and row.max_end_state_diff < TOL
