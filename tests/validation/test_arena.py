@@ -113,13 +113,12 @@ def test_closed_loop_skill_is_against_persistences_own_closed_loop(logs):
     closed = board[(board["mode"] == "closed-loop") & (board.metric == "landing_mm")]
     assert sorted(closed[closed.model == "lip"].horizon) == [1, 2, 3]
     assert np.allclose(closed[closed.model == "persistence"].skill_vs_persistence, 0.0)
+    per_log = [(closed_loop_errors(x, lip, 3).set_index("horizon")["landing_mm"],
+                closed_loop_errors(x, ref, 3).set_index("horizon")["landing_mm"])
+               for x in lg]  # fmt: skip
     for h in (1, 2, 3):
         row = closed[(closed.model == "lip") & (closed.horizon == h)].iloc[0]
-        skills = []
-        for x in lg:
-            a = closed_loop_errors(x, lip, 3).set_index("horizon")["landing_mm"]
-            b = closed_loop_errors(x, ref, 3).set_index("horizon")["landing_mm"]
-            skills.append(1 - a[h] / b[h])
+        skills = [1 - a[h] / b[h] for a, b in per_log]
         assert row.skill_vs_persistence == pytest.approx(np.mean(skills), rel=1e-12)
     first = closed_loop_errors(lg[0], ref, 1).iloc[0]
     one = step_errors(lg[0], ref).set_index("step").loc[first.step]

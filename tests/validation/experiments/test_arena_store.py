@@ -28,6 +28,8 @@ def test_the_leaderboard_is_stored_and_read_back_until_its_inputs_change(tmp_pat
     folder = _dataset(tmp_path)
     models = {n: get_model(n) for n in FAST}
     monkeypatch.setattr(R, "registered_models", lambda: models)
+    # one closed-loop step: what is stored and when it is scored again does not depend on it
+    monkeypatch.setattr(R, "REPORT_HORIZON", 1)
     calls = []
     real = R.run_arena
 
