@@ -320,7 +320,8 @@ class Compiled(Method):
         return None
 
     def why_not_steps(self, batch: StepBatch) -> str | None:
-        """The kernel needs an ellipsoid stance sole and gravity along the floor's normal."""
+        """The kernel needs an ellipsoid stance sole with a bounded usable surface and gravity
+        along the floor's normal."""
         from .compiled_steps import why_not
 
         return why_not(batch)

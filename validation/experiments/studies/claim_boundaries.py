@@ -113,8 +113,29 @@ class _FromResult:
         return self.convert(v) if self.convert is not None else v
 
 
+class _StudyOutcome:
+    """What a boundary study of either kind decided, read from its stored result (``result``):
+    the bound as declared in the study file, the criterion, the crossing probability and the
+    interval's level, the seeded repeats, the status and its message, and the search's cost
+    against a grid at the finest resolution."""
+
+    bound = _FromResult()
+    criterion = _FromResult()
+    probability = _FromResult()
+    level = _FromResult()
+    repeats = _FromResult()
+    status = _FromResult()
+    message = _FromResult()
+    #: the search's repeat evaluations, and a uniform grid's at the finest resolution with as
+    #: many repeats, and its points
+    evaluations = _FromResult()
+    grid_evaluations = _FromResult()
+    grid_points = _FromResult()
+    grid_ratio = _FromResult()
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
-class ClaimBoundary:
+class ClaimBoundary(_StudyOutcome):
     """One boundary study's result, as the report states it."""
 
     #: the claim it tests (a key of the report's claims) and the study
@@ -132,24 +153,12 @@ class ClaimBoundary:
     stored: StoredStudy = field(repr=False)
     checks: BoundaryChecks
 
-    # read from the stored result: the varied parameter (a dotted path of the case) and its
-    # range, the bound as declared in the study file, the search's settings and outcome
+    # read from the stored result (beside :class:`_StudyOutcome`'s): the varied parameter (a
+    # dotted path of the case), its range, the resolution and the crossings
     parameter = _FromResult()
     range = _FromResult(tuple)
-    bound = _FromResult()
-    criterion = _FromResult()
-    probability = _FromResult()
-    level = _FromResult()
     xtol = _FromResult()
-    repeats = _FromResult()
-    status = _FromResult()
-    message = _FromResult()
     crossings = _FromResult(tuple)
-    #: the search's repeat evaluations, and a uniform grid's at ``xtol`` with as many repeats
-    evaluations = _FromResult()
-    grid_evaluations = _FromResult()
-    grid_points = _FromResult()
-    grid_ratio = _FromResult()
 
     @property
     def result(self) -> BoundaryResult:
@@ -166,7 +175,7 @@ class ClaimBoundary:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class ClaimContour:
+class ClaimContour(_StudyOutcome):
     """One two-parameter boundary study's result, as the report states it: the contour where
     the claim's error crosses its bound, one row per crossing on a cell edge (``contour``: both
     parameters, the band's ends along the edge, the edge's axis), and which side breaks."""
@@ -184,27 +193,16 @@ class ClaimContour:
     def result(self) -> ContourResult:
         return self.stored.result
 
-    # read from the stored result
+    # read from the stored result (beside :class:`_StudyOutcome`'s): both parameters, their
+    # ranges, the refinement's tolerance and finest cell per axis
     parameters = _FromResult(tuple)
     ranges = _FromResult(lambda r: tuple(tuple(x) for x in r))
-    bound = _FromResult()
-    criterion = _FromResult()
-    probability = _FromResult()
-    level = _FromResult()
     tol = _FromResult(tuple)
     cell = _FromResult(tuple)
-    repeats = _FromResult()
-    status = _FromResult()
-    message = _FromResult()
     #: a row per crossing on a cell edge
     contour = _FromResult()
     #: the evaluated points (both parameters, mean, breaks)
     points = _FromResult()
-    evaluations = _FromResult()
-    #: what a grid at the finest cell would cost, in repeat evaluations, and its points
-    grid_evaluations = _FromResult()
-    grid_points = _FromResult()
-    grid_ratio = _FromResult()
 
     def crossings_along_first(self) -> pd.DataFrame:
         """The contour's crossings on edges along the first parameter (at a fixed value of the
