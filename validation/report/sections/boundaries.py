@@ -110,11 +110,16 @@ def contour_sentence(c: ClaimContour) -> str:
             f"edges (finest cell {_n(c.cell[0] * sx, ux)} x {_n(c.cell[1] * sy, uy)}).")
 
 
+def _bound(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str:
+    """The claim's bound in the metric's display unit: ``<= 3 %`` or ``>= ...``."""
+    op = "<=" if result.bound.kind == "max" else ">="
+    return f"{op} {_n(result.bound.value * scale, unit)}"
+
+
 def _bound_text(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str:
     """The claim's bound in the metric's display unit, with the reason the study file gives."""
-    op = "<=" if result.bound.kind == "max" else ">="
-    return (f"Bound {op} {_n(result.bound.value * scale, unit)}, declared in the study file "
-            f"before the run: {result.bound_reason or 'no reason given'}.")  # fmt: skip
+    return (f"Bound {_bound(result, scale, unit)}, declared in the study file before the run: "
+            f"{result.bound_reason or 'no reason given'}.")  # fmt: skip
 
 
 def _failures_text(failures: pd.DataFrame) -> str:
@@ -276,7 +281,7 @@ def section(res: ClaimBoundaries, fig_dir: Path) -> Section:
         path = save(boundary_map(b, study), fig_dir / f"boundary_{b.study}.png")
         sec.figures.append((
             f"{claim_title(b.claim)}: {b.description}. Bound: {b.metric} "
-            f"{'<=' if b.bound.kind == 'max' else '>='} {_n(b.bound.value * sy, mu)} ({b.bound_reason}). "
+            f"{_bound(b, sy, mu)} ({b.bound_reason}). "
             "Top: every repeat, the mean and its band, where the claim holds (green) or breaks "
             "(red), the crossing and its interval (orange); bottom: the error of each repeat at "
             "each value, centred on the bound (failed repeats grey with a red x)", path))  # fmt: skip
@@ -287,8 +292,7 @@ def section(res: ClaimBoundaries, fig_dir: Path) -> Section:
         path = save(contour_map(c, study), fig_dir / f"contour_{c.study}.png")
         sec.figures.append((
             f"{claim_title(c.claim)}: {c.description}. Bound: {c.metric} "
-            f"{'<=' if c.bound.kind == 'max' else '>='} {_n(c.bound.value * sm, mu)} "
-            f"({c.bound_reason}). Every evaluated point coloured by its mean error over the "
+            f"{_bound(c, sm, mu)} ({c.bound_reason}). Every evaluated point coloured by its mean error over the "
             "repeats, the contour where it crosses the bound (black) and each crossing's band "
             "along its cell edge (orange)", path))  # fmt: skip
         sec.tables.append((f"contour of {c.study}: one row per crossing on a cell edge, its "
