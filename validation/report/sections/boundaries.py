@@ -116,6 +116,13 @@ def _bound(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str
     return f"{op} {_n(result.bound.value * scale, unit)}"
 
 
+def _caption_head(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str:
+    """The start of a study's figure caption: the claim, the study, the metric's bound and its
+    reason."""
+    return (f"{claim_title(result.claim)}: {result.description}. Bound: {result.metric} "
+            f"{_bound(result, scale, unit)} ({result.bound_reason}). ")  # fmt: skip
+
+
 def _bound_text(result: ClaimBoundary | ClaimContour, scale: float, unit: str) -> str:
     """The claim's bound in the metric's display unit, with the reason the study file gives."""
     return (f"Bound {_bound(result, scale, unit)}, declared in the study file before the run: "
@@ -280,19 +287,17 @@ def section(res: ClaimBoundaries, fig_dir: Path) -> Section:
         _, mu, sy = quantity(study, b.metric)
         path = save(boundary_map(b, study), fig_dir / f"boundary_{b.study}.png")
         sec.figures.append((
-            f"{claim_title(b.claim)}: {b.description}. Bound: {b.metric} "
-            f"{_bound(b, sy, mu)} ({b.bound_reason}). "
-            "Top: every repeat, the mean and its band, where the claim holds (green) or breaks "
-            "(red), the crossing and its interval (orange); bottom: the error of each repeat at "
-            "each value, centred on the bound (failed repeats grey with a red x)", path))  # fmt: skip
+            f"{_caption_head(b, sy, mu)}Top: every repeat, the mean and its band, where the "
+            "claim holds (green) or breaks (red), the crossing and its interval (orange); "
+            "bottom: the error of each repeat at each value, centred on the bound (failed "
+            "repeats grey with a red x)", path))  # fmt: skip
     for c in sorted(res.contours, key=lambda c: (_claim_order(c.claim), c.study)):
         text.append(_contour_text(c))
         study = c.stored.study
         _, mu, sm = quantity(study, c.metric)
         path = save(contour_map(c, study), fig_dir / f"contour_{c.study}.png")
         sec.figures.append((
-            f"{claim_title(c.claim)}: {c.description}. Bound: {c.metric} "
-            f"{_bound(c, sm, mu)} ({c.bound_reason}). Every evaluated point coloured by its mean error over the "
+            f"{_caption_head(c, sm, mu)}Every evaluated point coloured by its mean error over the "
             "repeats, the contour where it crosses the bound (black) and each crossing's band "
             "along its cell edge (orange)", path))  # fmt: skip
         sec.tables.append((f"contour of {c.study}: one row per crossing on a cell edge, its "
